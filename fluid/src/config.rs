@@ -1,0 +1,307 @@
+//! The fluid part of a scene: material, geometry, solver and remeshing settings.
+//!
+//! Every field is documented in `cases/README.md`; this module is its source of truth.
+//! Deserialisation rejects unknown fields (serde names the field), and [`FluidConfig::validate`]
+//! rejects values that parse but make no physical sense, naming the field in the error.
+
+use crate::error::FluidError;
+use serde::{Deserialize, Serialize};
+
+/// Fluid material, geometry and numerics of a scene (`[fluid]` and its sub-tables).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FluidConfig {
+    /// Density ρ_f in kg/m³.
+    pub density: f64,
+    /// Dynamic viscosity μ in Pa·s.
+    pub viscosity: f64,
+    /// Bulk modulus κ = ρ c² in Pa. Give this or `sound_speed`, not both.
+    #[serde(default)]
+    pub bulk_modulus: Option<f64>,
+    /// Speed of sound c in m/s; κ = ρ c². Give this or `bulk_modulus`.
+    #[serde(default)]
+    pub sound_speed: Option<f64>,
+    /// Initial node spacing h in m; also the length scale of the alpha shape and node management.
+    pub spacing: f64,
+    /// Regions initially filled with fluid at rest.
+    pub regions: Vec<Region>,
+    /// Initial pressure: `"hydrostatic"` (each region's own column, p = ρ g·(depth), negative in
+    /// compression as in the paper) or `"zero"`.
+    #[serde(default)]
+    pub initial_pressure: InitialPressure,
+    /// Solver settings (`[fluid.solver]`).
+    #[serde(default)]
+    pub solver: SolverParams,
+    /// Remeshing and node-management settings (`[fluid.remesh]`).
+    #[serde(default)]
+    pub remesh: RemeshParams,
+}
+
+/// A region of fluid: a rectangle or a polygon.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "snake_case")]
+pub enum Region {
+    /// Axis-aligned rectangle with corners `min` and `max` in m.
+    Rectangle {
+        /// Lower-left corner [x, y] in m.
+        min: [f64; 2],
+        /// Upper-right corner [x, y] in m.
+        max: [f64; 2],
+    },
+    /// Simple polygon, vertices in order (either orientation), in m.
+    Polygon {
+        /// Vertices [[x, y], ...] in m.
+        vertices: Vec<[f64; 2]>,
+    },
+}
+
+/// How the initial pressure field is set.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialPressure {
+    /// p = ρ g·(y − y_top) of the region the node was seeded in (paper sign: negative = compression).
+    #[default]
+    Hydrostatic,
+    /// p = 0 everywhere.
+    Zero,
+}
+
+/// A wall: a polyline of fixed (or prescribed-velocity) nodes meshed together with the fluid.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallConfig {
+    /// Vertices [[x, y], ...] of the polyline in m; nodes are placed along it at the fluid spacing.
+    pub polyline: Vec<[f64; 2]>,
+    /// Prescribed velocity [vx, vy] in m/s (default at rest).
+    #[serde(default)]
+    pub velocity: [f64; 2],
+}
+
+/// Numerical settings of the time integration and the Newton-type loop (Section 9).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverParams {
+    /// Largest time step in s (Δt of Remark 9 is also bounded by this).
+    pub dt_max: f64,
+    /// Factor on the Remark 9 step Δt = l^e_min / |v|_max (1 = the paper).
+    pub cfl: f64,
+    /// Fraction of the distance to a wall that a node may travel in one step (Δt_b of Remark 9).
+    pub wall_step_fraction: f64,
+    /// Velocity tolerance e_v of Eq. (32).
+    pub tolerance_velocity: f64,
+    /// Pressure tolerance e_p of Eq. (32).
+    pub tolerance_pressure: f64,
+    /// Largest number of iterations of the Newton-type loop in one step.
+    pub max_iterations: usize,
+    /// θ of the bulk tangent matrix K_v, Eq. (28c), 0 < θ ≤ 1.
+    pub theta: f64,
+    /// Include the free-surface terms ρ Dv_n/Dt and 2μ ∂v_n/∂n of f_p (Box 1), evaluated from the
+    /// previous iterate (Remark 3).
+    pub free_surface_terms: bool,
+}
+
+impl Default for SolverParams {
+    fn default() -> Self {
+        Self {
+            dt_max: 1e-3,
+            cfl: 1.0,
+            wall_step_fraction: 0.5,
+            tolerance_velocity: 1e-3,
+            tolerance_pressure: 1e-3,
+            max_iterations: 20,
+            theta: 1.0,
+            free_surface_terms: true,
+        }
+    }
+}
+
+/// Remeshing settings (Section 10.1) and node management. Lengths are multiples of the spacing h.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RemeshParams {
+    /// Alpha-shape parameter: a Delaunay triangle is fluid if its circumradius is at most α·h.
+    pub alpha: f64,
+    /// Two fluid nodes closer than this (× h) are merged into one.
+    pub remove_distance: f64,
+    /// A fluid node closer than this (× h) to a wall node is removed.
+    pub wall_distance: f64,
+    /// A node is inserted at the circumcentre-safe centroid of a fluid triangle whose
+    /// circumradius exceeds this (× h); must be below `alpha`.
+    pub insert_radius: f64,
+}
+
+impl Default for RemeshParams {
+    fn default() -> Self {
+        Self {
+            alpha: 1.2,
+            remove_distance: 0.3,
+            wall_distance: 0.3,
+            insert_radius: 0.9,
+        }
+    }
+}
+
+impl FluidConfig {
+    /// The bulk modulus κ in Pa, from `bulk_modulus` or `sound_speed`.
+    pub fn bulk_modulus(&self) -> f64 {
+        match (self.bulk_modulus, self.sound_speed) {
+            (Some(k), _) => k,
+            (None, Some(c)) => self.density * c * c,
+            (None, None) => f64::NAN,
+        }
+    }
+
+    /// Checks every value that parses but is not physical; the error names the field.
+    pub fn validate(&self, walls: &[WallConfig]) -> Result<(), FluidError> {
+        let bad = |field: &str, reason: String| {
+            Err(FluidError::InvalidField {
+                field: format!("fluid.{field}"),
+                reason,
+            })
+        };
+        positive("fluid.density", self.density)?;
+        non_negative("fluid.viscosity", self.viscosity)?;
+        positive("fluid.spacing", self.spacing)?;
+        match (self.bulk_modulus, self.sound_speed) {
+            (Some(_), Some(_)) => {
+                return bad(
+                    "bulk_modulus",
+                    "give either bulk_modulus or sound_speed, not both".into(),
+                )
+            }
+            (None, None) => {
+                return bad(
+                    "bulk_modulus",
+                    "missing: give bulk_modulus (Pa) or sound_speed (m/s)".into(),
+                )
+            }
+            (Some(k), None) => positive("fluid.bulk_modulus", k)?,
+            (None, Some(c)) => positive("fluid.sound_speed", c)?,
+        }
+        if self.regions.is_empty() {
+            return bad("regions", "at least one fluid region is needed".into());
+        }
+        for (i, r) in self.regions.iter().enumerate() {
+            let field = format!("fluid.regions[{i}]");
+            match r {
+                Region::Rectangle { min, max } => {
+                    finite_all(&field, &[min[0], min[1], max[0], max[1]])?;
+                    if max[0] - min[0] < self.spacing || max[1] - min[1] < self.spacing {
+                        return Err(FluidError::InvalidField {
+                            field,
+                            reason: format!(
+                                "rectangle {min:?}..{max:?} is smaller than one spacing h = {}",
+                                self.spacing
+                            ),
+                        });
+                    }
+                }
+                Region::Polygon { vertices } => {
+                    if vertices.len() < 3 {
+                        return Err(FluidError::InvalidField {
+                            field,
+                            reason: "a polygon needs at least 3 vertices".into(),
+                        });
+                    }
+                    finite_all(&field, &vertices.iter().flatten().copied().collect::<Vec<_>>())?;
+                }
+            }
+        }
+        let s = &self.solver;
+        positive("fluid.solver.dt_max", s.dt_max)?;
+        positive("fluid.solver.cfl", s.cfl)?;
+        in_unit("fluid.solver.wall_step_fraction", s.wall_step_fraction)?;
+        positive("fluid.solver.tolerance_velocity", s.tolerance_velocity)?;
+        positive("fluid.solver.tolerance_pressure", s.tolerance_pressure)?;
+        in_unit("fluid.solver.theta", s.theta)?;
+        if s.max_iterations == 0 {
+            return bad("solver.max_iterations", "must be at least 1".into());
+        }
+        let m = &self.remesh;
+        positive("fluid.remesh.alpha", m.alpha)?;
+        non_negative("fluid.remesh.remove_distance", m.remove_distance)?;
+        non_negative("fluid.remesh.wall_distance", m.wall_distance)?;
+        positive("fluid.remesh.insert_radius", m.insert_radius)?;
+        if m.insert_radius >= m.alpha {
+            return bad(
+                "remesh.insert_radius",
+                format!(
+                    "must be below remesh.alpha = {} (a triangle must be refined before the alpha shape drops it)",
+                    m.alpha
+                ),
+            );
+        }
+        if m.remove_distance >= 0.5 * m.insert_radius {
+            return bad(
+                "remesh.remove_distance",
+                "must be below half of remesh.insert_radius, or inserted nodes are removed again"
+                    .into(),
+            );
+        }
+        for (i, w) in walls.iter().enumerate() {
+            let field = format!("walls[{i}].polyline");
+            if w.polyline.len() < 2 {
+                return Err(FluidError::InvalidField {
+                    field,
+                    reason: "a wall polyline needs at least 2 vertices".into(),
+                });
+            }
+            finite_all(&field, &w.polyline.iter().flatten().copied().collect::<Vec<_>>())?;
+            finite_all(&format!("walls[{i}].velocity"), &w.velocity)?;
+            for (k, seg) in w.polyline.windows(2).enumerate() {
+                let len = ((seg[1][0] - seg[0][0]).powi(2) + (seg[1][1] - seg[0][1]).powi(2)).sqrt();
+                if len == 0.0 {
+                    return Err(FluidError::InvalidField {
+                        field: field.clone(),
+                        reason: format!("segment {k} has zero length"),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn finite_all(field: &str, values: &[f64]) -> Result<(), FluidError> {
+    match values.iter().find(|v| !v.is_finite()) {
+        Some(v) => Err(FluidError::InvalidField {
+            field: field.to_string(),
+            reason: format!("{v} is not a finite number"),
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Errors unless `value` is finite and > 0.
+pub fn positive(field: &str, value: f64) -> Result<(), FluidError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(FluidError::InvalidField {
+            field: field.to_string(),
+            reason: format!("must be a positive number, got {value}"),
+        })
+    }
+}
+
+fn non_negative(field: &str, value: f64) -> Result<(), FluidError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(FluidError::InvalidField {
+            field: field.to_string(),
+            reason: format!("must be a non-negative number, got {value}"),
+        })
+    }
+}
+
+fn in_unit(field: &str, value: f64) -> Result<(), FluidError> {
+    if value.is_finite() && value > 0.0 && value <= 1.0 {
+        Ok(())
+    } else {
+        Err(FluidError::InvalidField {
+            field: field.to_string(),
+            reason: format!("must be in (0, 1], got {value}"),
+        })
+    }
+}

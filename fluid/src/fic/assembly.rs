@@ -1,0 +1,305 @@
+//! Assembly of the iteration matrices and residual vectors of Section 9 on a 2D mesh.
+//!
+//! Following Remark 5, H_v, H_p and the momentum residual r̄_m are evaluated on the geometry at
+//! tⁿ ([`StepGeometry`]), while the force vectors f_v and f_p are evaluated on the current
+//! configuration ⁿ⁺¹x^k. Residuals are computed element by element (matrix-free); only the two
+//! iteration matrices are assembled.
+
+use super::element::Simplex;
+use crate::linear::LowerTriplets;
+use crate::mesh::Mesh;
+use crate::nodes::{Nodes, Vec2};
+
+/// A 3-node triangle.
+pub type Triangle = Simplex<2, 3>;
+
+/// Material constants that enter the element matrices.
+#[derive(Debug, Clone, Copy)]
+pub struct Material {
+    /// Density ρ, kg/m³.
+    pub density: f64,
+    /// Viscosity μ, Pa·s.
+    pub viscosity: f64,
+    /// Bulk modulus κ, Pa.
+    pub bulk_modulus: f64,
+}
+
+/// Numbering of the unknowns of one mesh epoch.
+#[derive(Debug, Clone, Default)]
+pub struct DofMap {
+    /// First velocity unknown of each node (2 per fluid node in the mesh), or `NONE`.
+    pub velocity: Vec<u32>,
+    /// Pressure unknown of each node in the mesh (fluid and wall), or `NONE`.
+    pub pressure: Vec<u32>,
+    /// Number of velocity unknowns.
+    pub n_velocity: usize,
+    /// Number of pressure unknowns.
+    pub n_pressure: usize,
+}
+
+/// Marks a node without that unknown.
+pub const NONE: u32 = u32::MAX;
+
+impl DofMap {
+    /// Numbers the unknowns: velocities of fluid nodes in the mesh (wall velocities are
+    /// prescribed), pressures of all nodes in the mesh.
+    pub fn new(nodes: &Nodes, mesh: &Mesh) -> Self {
+        let mut d = DofMap {
+            velocity: vec![NONE; nodes.len()],
+            pressure: vec![NONE; nodes.len()],
+            ..Default::default()
+        };
+        for i in 0..nodes.len() {
+            if mesh.in_mesh[i] {
+                d.pressure[i] = d.n_pressure as u32;
+                d.n_pressure += 1;
+                if nodes.is_fluid(i) {
+                    d.velocity[i] = d.n_velocity as u32;
+                    d.n_velocity += 2;
+                }
+            }
+        }
+        d
+    }
+}
+
+/// Element geometry and stabilization of a step, on the configuration at tⁿ.
+#[derive(Debug, Clone, Default)]
+pub struct StepGeometry {
+    /// Per element: the triangle at tⁿ.
+    pub triangles: Vec<Triangle>,
+    /// Per element: τ of Eq. (22) at tⁿ.
+    pub tau: Vec<f64>,
+}
+
+/// The triangle of element `e` at positions `x`; `None` if inverted or degenerate.
+#[inline]
+pub fn triangle(x: &[Vec2], e: &[u32; 3]) -> Option<Triangle> {
+    Triangle::new(&e.map(|i| x[i as usize]))
+}
+
+impl StepGeometry {
+    /// Geometry of every element at positions `x`. Elements come from the alpha shape, which
+    /// rejects degenerate triangles, so every element has a positive area here.
+    pub fn new(x: &[Vec2], mesh: &Mesh, mat: &Material, dt: f64) -> Self {
+        let triangles: Vec<Triangle> = mesh
+            .elements
+            .iter()
+            .map(|e| triangle(x, e).expect("alpha shape keeps only positive-area triangles"))
+            .collect();
+        let tau = triangles
+            .iter()
+            .map(|t| t.tau(mat.density, mat.viscosity, dt))
+            .collect();
+        Self { triangles, tau }
+    }
+}
+
+/// Assembles H_v = M0/Δt + K + K_v (Eq. 28b, 28c) over the velocity unknowns.
+pub fn assemble_velocity_matrix(
+    mesh: &Mesh,
+    geo: &StepGeometry,
+    dofs: &DofMap,
+    mat: &Material,
+    dt: f64,
+    theta: f64,
+    out: &mut LowerTriplets,
+) {
+    out.reset(dofs.n_velocity);
+    let tdk = theta * dt * mat.bulk_modulus;
+    for (e, t) in mesh.elements.iter().zip(&geo.triangles) {
+        for i in 0..3 {
+            let ri = dofs.velocity[e[i] as usize];
+            if ri == NONE {
+                continue;
+            }
+            for j in 0..3 {
+                let cj = dofs.velocity[e[j] as usize];
+                if cj == NONE {
+                    continue;
+                }
+                let m = mat.density * t.mass(i, j) / dt;
+                for a in 0..2 {
+                    for b in 0..2 {
+                        let mut v = t.viscous(mat.viscosity, i, j, a, b) + t.bulk(tdk, i, j, a, b);
+                        if a == b {
+                            v += m;
+                        }
+                        out.add(ri as usize + a, cj as usize + b, v);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Assembles H_p = M1/Δt + L + M_b (Eq. 30b) over the pressure unknowns. M_b lives on the
+/// free-surface edges with h_n = l^e of the element the edge belongs to.
+pub fn assemble_pressure_matrix(
+    mesh: &Mesh,
+    x: &[Vec2],
+    geo: &StepGeometry,
+    dofs: &DofMap,
+    mat: &Material,
+    dt: f64,
+    out: &mut LowerTriplets,
+) {
+    out.reset(dofs.n_pressure);
+    for ((e, t), &tau) in mesh.elements.iter().zip(&geo.triangles).zip(&geo.tau) {
+        for i in 0..3 {
+            let ri = dofs.pressure[e[i] as usize] as usize;
+            for j in 0..3 {
+                let cj = dofs.pressure[e[j] as usize] as usize;
+                let v = t.mass(i, j) / (mat.bulk_modulus * dt) + tau * t.laplacian(i, j);
+                out.add(ri, cj, v);
+            }
+        }
+    }
+    for s in &mesh.free_surface {
+        let el = s.element as usize;
+        let (tau, hn) = (geo.tau[el], geo.triangles[el].length);
+        let len = (x[s.b as usize] - x[s.a as usize]).norm();
+        let c = 2.0 * tau / hn * len / 6.0;
+        let (pa, pb) = (
+            dofs.pressure[s.a as usize] as usize,
+            dofs.pressure[s.b as usize] as usize,
+        );
+        out.add(pa, pa, 2.0 * c);
+        out.add(pb, pb, 2.0 * c);
+        out.add(pa.max(pb), pa.min(pb), c);
+    }
+}
+
+/// The fields one Newton iteration reads.
+pub struct IterationState<'a> {
+    /// Velocities at tⁿ.
+    pub v_old: &'a [Vec2],
+    /// Pressures at tⁿ.
+    pub p_old: &'a [f64],
+    /// Current iterate of the velocities.
+    pub v: &'a [Vec2],
+    /// Current iterate of the pressures.
+    pub p: &'a [f64],
+    /// Current configuration ⁿ⁺¹x^k.
+    pub x: &'a [Vec2],
+    /// Body force per unit volume b = ρ g, N/m³.
+    pub body_force: Vec2,
+    /// Nodal fluid volume fraction at tⁿ⁺¹ and at tⁿ.
+    pub n_f: &'a [f64],
+    /// Nodal fluid volume fraction at tⁿ.
+    pub n_f_old: &'a [f64],
+    /// Nodal particle-to-fluid force per unit volume.
+    pub f_pf: &'a [Vec2],
+}
+
+/// Momentum residual r̄_m = M0 (v − vⁿ)/Δt + K v + Q p − f_v (Eq. 28b) over the velocity
+/// unknowns, with f_v = ∫ N (b + f^pf/n_f) dV on the current configuration (Box 1; no
+/// prescribed tractions on the free surface).
+pub fn momentum_residual(
+    mesh: &Mesh,
+    geo: &StepGeometry,
+    dofs: &DofMap,
+    mat: &Material,
+    dt: f64,
+    s: &IterationState,
+    r: &mut [f64],
+) {
+    r.fill(0.0);
+    for (e, t) in mesh.elements.iter().zip(&geo.triangles) {
+        let n = e.map(|i| i as usize);
+        if n.iter().all(|&i| dofs.velocity[i] == NONE) {
+            continue;
+        }
+        let p_sum: f64 = n.iter().map(|&i| s.p[i]).sum();
+        let current_volume = crate::mesh::signed_area(s.x, e);
+        let scale = current_volume / t.volume;
+        let load: [Vec2; 3] = n.map(|i| s.f_pf[i] / s.n_f[i]);
+        for i in 0..3 {
+            let ri = dofs.velocity[n[i]];
+            if ri == NONE {
+                continue;
+            }
+            let mut f = t.gradient_moment(i) * p_sum;
+            f -= s.body_force * (current_volume / 3.0);
+            for j in 0..3 {
+                let dv = s.v[n[j]] - s.v_old[n[j]];
+                f += dv * (mat.density * t.mass(i, j) / dt);
+                f -= load[j] * (t.mass(i, j) * scale);
+                for a in 0..2 {
+                    for b in 0..2 {
+                        f[a] += t.viscous(mat.viscosity, i, j, a, b) * s.v[n[j]][b];
+                    }
+                }
+            }
+            r[ri as usize] += f.x;
+            r[ri as usize + 1] += f.y;
+        }
+    }
+}
+
+/// Right-hand side of Step 3 (Eq. 30a): M1 pⁿ/Δt + Qᵀ v^{k+1} + f_p, with
+/// f_p = ∫_Γt τ N [ρ Dv_n/Dt − (2/h_n) 2μ ∂v_n/∂n] dΓ − ∫ τ ∇N·(b + f^pf/n_f) dV
+///       + ∫ N (1/n_f) Dn_f/Dt dV
+/// (Box 1; the f^pf term is the divergence of the full static momentum r̄_m of Eq. 20; t_n = 0
+/// on the free surface). Matrices on the geometry at tⁿ, f_p on the current configuration.
+#[allow(clippy::too_many_arguments)]
+pub fn pressure_rhs(
+    mesh: &Mesh,
+    geo: &StepGeometry,
+    dofs: &DofMap,
+    mat: &Material,
+    dt: f64,
+    s: &IterationState,
+    free_surface_terms: bool,
+    rhs: &mut [f64],
+) {
+    rhs.fill(0.0);
+    for ((e, t), &tau_n) in mesh.elements.iter().zip(&geo.triangles).zip(&geo.tau) {
+        let n = e.map(|i| i as usize);
+        let vel = n.map(|i| s.v[i]);
+        let div = t.divergence_integral(&vel) / 3.0;
+        // Current configuration for the force vector f_p (Remark 5); fall back to tⁿ if the
+        // element is momentarily inverted within the iteration.
+        let (tc, tau) = match triangle(s.x, e) {
+            Some(tc) => {
+                let tau = tc.tau(mat.density, mat.viscosity, dt);
+                (tc, tau)
+            }
+            None => (*t, tau_n),
+        };
+        let load: Vec2 = n.iter().map(|&i| s.f_pf[i] / s.n_f[i]).sum::<Vec2>() / 3.0;
+        let static_force = s.body_force + load;
+        let rate: [f64; 3] = n.map(|i| (s.n_f[i] - s.n_f_old[i]) / (dt * s.n_f[i]));
+        for i in 0..3 {
+            let ri = dofs.pressure[n[i]] as usize;
+            let mut v = div - tau * tc.volume * tc.grad[i].dot(&static_force);
+            for j in 0..3 {
+                v += t.mass(i, j) / (mat.bulk_modulus * dt) * s.p_old[n[j]];
+                v += tc.mass(i, j) * rate[j];
+            }
+            rhs[ri] += v;
+        }
+    }
+    if !free_surface_terms {
+        return;
+    }
+    for sf in &mesh.free_surface {
+        let (a, b) = (sf.a as usize, sf.b as usize);
+        let edge = s.x[b] - s.x[a];
+        let len = edge.norm();
+        if len == 0.0 {
+            continue;
+        }
+        let normal = Vec2::new(edge.y, -edge.x) / len;
+        let e = &mesh.elements[sf.element as usize];
+        let Some(tc) = triangle(s.x, e) else { continue };
+        let tau = tc.tau(mat.density, mat.viscosity, dt);
+        let grad_v = tc.velocity_gradient(&e.map(|i| s.v[i as usize]));
+        let dvn_dn = normal.dot(&(grad_v * normal));
+        let acc = |i: usize| mat.density * (s.v[i] - s.v_old[i]).dot(&normal) / dt;
+        let (aa, ab) = (acc(a), acc(b));
+        let viscous = 2.0 / tc.length * 2.0 * mat.viscosity * dvn_dn * len / 2.0;
+        rhs[dofs.pressure[a] as usize] += tau * (len / 6.0 * (2.0 * aa + ab) - viscous);
+        rhs[dofs.pressure[b] as usize] += tau * (len / 6.0 * (aa + 2.0 * ab) - viscous);
+    }
+}

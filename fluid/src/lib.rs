@@ -1,0 +1,30 @@
+//! # fluid: a 2D PFEM solver for free-surface quasi-incompressible Newtonian flow
+//!
+//! Oñate et al., *Lagrangian analysis of multiscale particulate flows with the particle finite
+//! element method*, Sections 3 and 6–10. Reading order:
+//!
+//! - [`config`]: the `[fluid]` part of a scene, with units, and its validation.
+//! - [`nodes`]: the point cloud (structure of arrays), wall segments, initial seeding.
+//! - [`mesh`]: Delaunay triangulation ([`mesh::delaunay`]), the alpha shape
+//!   ([`mesh::alpha_shape`]) and node management ([`mesh::node_management`]), Section 10.1.
+//! - [`fic`]: the FIC-stabilized P1/P1 element matrices of Box 1 ([`fic::element`]) and their
+//!   assembly ([`fic::assembly`]), Sections 6–8.
+//! - [`linear`]: sparse Cholesky with symbolic reuse (faer).
+//! - [`solver`]: the time step, Section 9 Steps 1–8 and Remark 9.
+//! - [`probes`]: quantities a scene asks to record (pressure at a point, front position, ...).
+//! - [`vtk`]: ParaView output (`.vtu` per frame, `.pvd` series).
+#![warn(missing_docs)]
+
+pub mod config;
+pub mod error;
+pub mod fic;
+pub mod linear;
+pub mod mesh;
+pub mod nodes;
+pub mod probes;
+pub mod solver;
+pub mod vtk;
+
+pub use config::FluidConfig;
+pub use error::FluidError;
+pub use solver::FluidSolver;

@@ -1,0 +1,89 @@
+//! The alpha-shape method (Section 10.1; Edelsbrunner & Mücke): a Delaunay triangle belongs to
+//! the fluid domain when its circumradius is at most α·h. Triangles made only of wall nodes are
+//! never fluid (they lie along or outside the walls).
+//!
+//! One more rule concerns the wall nodes above a free surface. A triangle made of two wall
+//! nodes and one free-surface fluid node lying *below* (along gravity) the middle of that wall
+//! edge is a spike of "fluid" climbing the wall above the free surface: the alpha criterion alone
+//! keeps it, and it then carries weight that no pressure gradient holds, so a tank at rest would
+//! never come to rest and the spike would flicker in and out of the domain (a volume jump of h²/2
+//! per wall each time). Such triangles are not fluid. The same triangle under a thin layer on a
+//! floor (fluid node above the wall edge) is kept.
+
+use super::{circumradius, signed_area, SurfaceEdge};
+use crate::nodes::{Nodes, Vec2};
+
+/// The Delaunay triangles that pass the alpha criterion `R ≤ max_radius`, are not all-wall, and
+/// are not wall spikes above the free surface (`up` is the unit vector against gravity, `None`
+/// without gravity).
+pub fn fluid_triangles(
+    nodes: &Nodes,
+    triangles: &[[u32; 3]],
+    max_radius: f64,
+    up: Option<Vec2>,
+) -> Vec<[u32; 3]> {
+    let x = &nodes.x;
+    let min_area = 1e-10 * max_radius * max_radius;
+    let alpha: Vec<[u32; 3]> = triangles
+        .iter()
+        .filter(|t| {
+            let [a, b, c] = t.map(|i| i as usize);
+            if !(nodes.is_fluid(a) || nodes.is_fluid(b) || nodes.is_fluid(c)) {
+                return false;
+            }
+            signed_area(x, t) > min_area && circumradius(x[a], x[b], x[c]) <= max_radius
+        })
+        .copied()
+        .collect();
+    let Some(up) = up else { return alpha };
+    let mut surface = vec![false; nodes.len()];
+    for s in free_surface_edges(nodes, &alpha) {
+        surface[s.a as usize] = true;
+        surface[s.b as usize] = true;
+    }
+    let tol = 1e-9 * max_radius;
+    alpha
+        .into_iter()
+        .filter(|t| {
+            let fluid: Vec<usize> = t.iter().map(|&i| i as usize).filter(|&i| nodes.is_fluid(i)).collect();
+            if fluid.len() != 1 || !surface[fluid[0]] {
+                return true;
+            }
+            let f = fluid[0];
+            let walls: Vec<usize> = t.iter().map(|&i| i as usize).filter(|&i| i != f).collect();
+            let mid = 0.5 * (x[walls[0]] + x[walls[1]]);
+            (x[f] - mid).dot(&up) > tol
+        })
+        .collect()
+}
+
+/// Edges of exactly one element whose two nodes are not both wall nodes: the free surface.
+/// Sorted, so the result does not depend on hashing.
+pub fn free_surface_edges(nodes: &Nodes, elements: &[[u32; 3]]) -> Vec<SurfaceEdge> {
+    let mut edges: Vec<(u32, u32, u32, bool)> = Vec::with_capacity(3 * elements.len());
+    for (e, t) in elements.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            edges.push((a.min(b), a.max(b), e as u32, a < b));
+        }
+    }
+    edges.sort_unstable();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < edges.len() {
+        let mut j = i + 1;
+        while j < edges.len() && edges[j].0 == edges[i].0 && edges[j].1 == edges[i].1 {
+            j += 1;
+        }
+        if j == i + 1 {
+            let (lo, hi, e, forward) = edges[i];
+            let wall_edge = !nodes.is_fluid(lo as usize) && !nodes.is_fluid(hi as usize);
+            if !wall_edge {
+                let (a, b) = if forward { (lo, hi) } else { (hi, lo) };
+                out.push(SurfaceEdge { a, b, element: e });
+            }
+        }
+        i = j;
+    }
+    out
+}

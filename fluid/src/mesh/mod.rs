@@ -1,0 +1,91 @@
+//! The finite element mesh of the fluid domain, rebuilt from the point cloud every step
+//! (Section 10.1): Delaunay triangulation of all nodes, the alpha-shape filter that decides which
+//! triangles are fluid, the free-surface edges, and node management.
+
+pub mod alpha_shape;
+pub mod delaunay;
+pub mod node_management;
+
+use crate::nodes::{Nodes, Vec2};
+
+/// An edge of the free surface (Neumann boundary Γ_t): a boundary edge of the fluid elements
+/// that is not a wall edge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SurfaceEdge {
+    /// First node, in the counter-clockwise order of `element` (the outward normal is to the right
+    /// of a → b).
+    pub a: u32,
+    /// Second node.
+    pub b: u32,
+    /// The fluid element the edge belongs to.
+    pub element: u32,
+}
+
+/// The fluid mesh of one epoch: counter-clockwise 3-node triangles over node indices.
+#[derive(Debug, Clone, Default)]
+pub struct Mesh {
+    /// Fluid elements, counter-clockwise.
+    pub elements: Vec<[u32; 3]>,
+    /// Free-surface edges.
+    pub free_surface: Vec<SurfaceEdge>,
+    /// Per node: does it belong to at least one fluid element?
+    pub in_mesh: Vec<bool>,
+    /// Per node: is it on the free surface?
+    pub on_surface: Vec<bool>,
+}
+
+impl Mesh {
+    /// Builds the mesh of the cloud: Delaunay, then the alpha shape (`up` is the unit vector
+    /// against gravity, if any).
+    pub fn build(nodes: &Nodes, h: f64, alpha: f64, up: Option<Vec2>) -> Mesh {
+        let triangles = delaunay::triangulate(&nodes.x);
+        let elements = alpha_shape::fluid_triangles(nodes, &triangles, alpha * h, up);
+        Mesh::from_elements(nodes, elements)
+    }
+
+    /// Completes a mesh from its elements: node membership and free-surface edges.
+    pub fn from_elements(nodes: &Nodes, elements: Vec<[u32; 3]>) -> Mesh {
+        let mut in_mesh = vec![false; nodes.len()];
+        for e in &elements {
+            for &n in e {
+                in_mesh[n as usize] = true;
+            }
+        }
+        let free_surface = alpha_shape::free_surface_edges(nodes, &elements);
+        let mut on_surface = vec![false; nodes.len()];
+        for s in &free_surface {
+            on_surface[s.a as usize] = true;
+            on_surface[s.b as usize] = true;
+        }
+        Mesh {
+            elements,
+            free_surface,
+            in_mesh,
+            on_surface,
+        }
+    }
+
+    /// Total area of the fluid elements at positions `x` (m² per unit thickness).
+    pub fn volume(&self, x: &[Vec2]) -> f64 {
+        self.elements.iter().map(|e| signed_area(x, e)).sum()
+    }
+}
+
+/// Signed area of triangle `e` at positions `x` (positive when counter-clockwise).
+#[inline]
+pub fn signed_area(x: &[Vec2], e: &[u32; 3]) -> f64 {
+    let (a, b, c) = (x[e[0] as usize], x[e[1] as usize], x[e[2] as usize]);
+    0.5 * (b - a).perp(&(c - a))
+}
+
+/// Circumradius of the triangle (a, b, c); infinite for a degenerate one.
+#[inline]
+pub fn circumradius(a: Vec2, b: Vec2, c: Vec2) -> f64 {
+    let (la, lb, lc) = ((b - c).norm(), (c - a).norm(), (a - b).norm());
+    let twice_area = (b - a).perp(&(c - a)).abs();
+    if twice_area == 0.0 {
+        f64::INFINITY
+    } else {
+        la * lb * lc / (2.0 * twice_area)
+    }
+}

@@ -1,0 +1,124 @@
+//! Node management for long runs: removal of nodes that came too close (to each other or to a
+//! wall) and insertion of nodes in fluid triangles that grew too large, so that the mesh of a
+//! dam break does not degenerate. Every removal and insertion is counted in [`NodeChanges`].
+
+use super::{circumradius, Mesh};
+use crate::config::RemeshParams;
+use crate::nodes::{Nodes, PointHash, Vec2, WallSegment};
+
+/// Counts of what node management did in one remesh.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NodeChanges {
+    /// Fluid nodes removed for being too close to another fluid node.
+    pub removed_close: usize,
+    /// Fluid nodes removed for being too close to a wall.
+    pub removed_wall: usize,
+    /// Nodes inserted in large triangles.
+    pub inserted: usize,
+}
+
+/// Marks fluid nodes for removal. A pair of fluid nodes closer than `remove_distance·h` loses one
+/// node (the one not on the free surface when there is a choice, so that the domain keeps its
+/// outline); a fluid node closer than `wall_distance·h` to a wall segment is removed. `on_surface`
+/// comes from the previous mesh. Returns the keep mask.
+pub fn removal_mask(
+    nodes: &Nodes,
+    on_surface: &[bool],
+    walls: &[WallSegment],
+    h: f64,
+    params: &RemeshParams,
+    changes: &mut NodeChanges,
+) -> Vec<bool> {
+    let n = nodes.len();
+    let mut keep = vec![true; n];
+    let r_pair = params.remove_distance * h;
+    let r_wall = params.wall_distance * h;
+    if r_wall > 0.0 {
+        for i in 0..n {
+            if nodes.is_fluid(i) && walls.iter().any(|s| s.distance(nodes.x[i]) < r_wall) {
+                keep[i] = false;
+                changes.removed_wall += 1;
+            }
+        }
+    }
+    if r_pair > 0.0 {
+        let mut grid = PointHash::new(r_pair.max(1e-300));
+        let surface = |i: usize| on_surface.get(i).copied().unwrap_or(false);
+        // Insert in index order; on a close pair, the node that stays is decided deterministically.
+        for i in 0..n {
+            if !keep[i] || !nodes.is_fluid(i) {
+                continue;
+            }
+            let x = nodes.x[i];
+            if grid.any_within(&nodes.x, x, r_pair) {
+                // i is close to an earlier kept node j: drop i unless i is on the surface and
+                // that neighbour is not, in which case the neighbour goes.
+                let j = grid.nearest_within(&nodes.x, x, r_pair).unwrap();
+                if surface(i) && !surface(j) && keep[j] {
+                    keep[j] = false;
+                    grid.remove(nodes.x[j], j);
+                    grid.insert(x, i);
+                } else {
+                    keep[i] = false;
+                }
+                changes.removed_close += 1;
+            } else {
+                grid.insert(x, i);
+            }
+        }
+    }
+    keep
+}
+
+/// Inserts a node at the centroid of every fluid triangle whose circumradius exceeds
+/// `insert_radius·h`, provided the centroid is at least `2·remove_distance·h` from the
+/// triangle's nodes (so the new node is not removed at once). The new node takes the mean
+/// velocity, pressure and volume fraction of the triangle. Returns whether any node was added.
+pub fn insert_in_large_triangles(
+    nodes: &mut Nodes,
+    mesh: &Mesh,
+    h: f64,
+    params: &RemeshParams,
+    changes: &mut NodeChanges,
+) -> bool {
+    let r_max = params.insert_radius * h;
+    let d_min = 2.0 * params.remove_distance * h;
+    let mut added = false;
+    for t in &mesh.elements {
+        let [a, b, c] = t.map(|i| i as usize);
+        let (xa, xb, xc) = (nodes.x[a], nodes.x[b], nodes.x[c]);
+        if circumradius(xa, xb, xc) <= r_max {
+            continue;
+        }
+        let g: Vec2 = (xa + xb + xc) / 3.0;
+        if [xa, xb, xc].iter().any(|x| (x - g).norm() < d_min) {
+            continue;
+        }
+        let mean = |f: &dyn Fn(usize) -> f64| (f(a) + f(b) + f(c)) / 3.0;
+        let v = (nodes.v[a] + nodes.v[b] + nodes.v[c]) / 3.0;
+        let p = mean(&|i| nodes.p[i]);
+        let nf = mean(&|i| nodes.n_f[i]);
+        let nf_old = mean(&|i| nodes.n_f_old[i]);
+        nodes.push(g, v, p, crate::nodes::NodeKind::Fluid);
+        let last = nodes.len() - 1;
+        nodes.n_f[last] = nf;
+        nodes.n_f_old[last] = nf_old;
+        changes.inserted += 1;
+        added = true;
+    }
+    added
+}
+
+impl PointHash {
+    /// The nearest recorded point within `r` of `x`, if any.
+    pub fn nearest_within(&self, pos: &[Vec2], x: Vec2, r: f64) -> Option<usize> {
+        let mut best: Option<(f64, usize)> = None;
+        self.for_each_near(x, |i| {
+            let d = (pos[i] - x).norm();
+            if d < r && best.is_none_or(|(bd, bi)| d < bd || (d == bd && i < bi)) {
+                best = Some((d, i));
+            }
+        });
+        best.map(|(_, i)| i)
+    }
+}

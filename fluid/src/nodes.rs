@@ -1,0 +1,330 @@
+//! The point cloud: fluid and wall nodes as structure-of-arrays.
+//!
+//! A node index is valid only within one mesh epoch: node management (Section 10.1, removal and
+//! insertion) renumbers nodes, always at one known point of the step ([`Nodes::retain`]).
+//! Each array has one entry per node; with 8-byte floats a node costs about 100 bytes.
+
+use crate::config::{FluidConfig, InitialPressure, Region, WallConfig};
+use crate::error::FluidError;
+use nalgebra::Vector2;
+
+/// 2D vector of f64.
+pub type Vec2 = Vector2<f64>;
+
+/// What a node is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NodeKind {
+    /// A fluid (material) node: velocity and pressure unknowns, moves with the flow.
+    Fluid,
+    /// A node of wall `index` of the scene: prescribed velocity, pressure unknown when it
+    /// belongs to a fluid element.
+    Wall(u16),
+}
+
+/// The cloud of nodes.
+#[derive(Debug, Clone, Default)]
+pub struct Nodes {
+    /// Positions at the current time, m.
+    pub x: Vec<Vec2>,
+    /// Velocities, m/s.
+    pub v: Vec<Vec2>,
+    /// Pressures, Pa, positive in tension (paper's convention, Eq. 4).
+    pub p: Vec<f64>,
+    /// Fluid or wall.
+    pub kind: Vec<NodeKind>,
+    /// Fluid volume fraction n_f at t^{n+1} (Eq. 2); 1 without particles. Set by the coupling.
+    pub n_f: Vec<f64>,
+    /// Fluid volume fraction at t^n, for D n_f/Dt in the mass balance (Eq. 8/24).
+    pub n_f_old: Vec<f64>,
+    /// Particle-to-fluid force per unit volume f^pf at the node, N/m³ (Eq. 1, Eq. 18 with the sign
+    /// of Step 7). Set by the coupling.
+    pub f_pf: Vec<Vec2>,
+}
+
+impl Nodes {
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// True when there are no nodes.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Appends a node.
+    pub fn push(&mut self, x: Vec2, v: Vec2, p: f64, kind: NodeKind) {
+        self.x.push(x);
+        self.v.push(v);
+        self.p.push(p);
+        self.kind.push(kind);
+        self.n_f.push(1.0);
+        self.n_f_old.push(1.0);
+        self.f_pf.push(Vec2::zeros());
+    }
+
+    /// Is node `i` a fluid node?
+    #[inline]
+    pub fn is_fluid(&self, i: usize) -> bool {
+        self.kind[i] == NodeKind::Fluid
+    }
+
+    /// Keeps the nodes whose `keep` entry is true, in order. The one place where nodes are deleted.
+    pub fn retain(&mut self, keep: &[bool]) {
+        fn filter<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = keep.iter();
+            v.retain(|_| *k.next().unwrap());
+        }
+        filter(&mut self.x, keep);
+        filter(&mut self.v, keep);
+        filter(&mut self.p, keep);
+        filter(&mut self.kind, keep);
+        filter(&mut self.n_f, keep);
+        filter(&mut self.n_f_old, keep);
+        filter(&mut self.f_pf, keep);
+    }
+
+    /// Number of fluid nodes.
+    pub fn fluid_count(&self) -> usize {
+        self.kind.iter().filter(|k| **k == NodeKind::Fluid).count()
+    }
+}
+
+/// A straight piece of a wall, for distance and crossing tests.
+#[derive(Debug, Clone, Copy)]
+pub struct WallSegment {
+    /// Start point.
+    pub a: Vec2,
+    /// End point.
+    pub b: Vec2,
+    /// Index of the wall in the scene.
+    pub wall: u16,
+}
+
+impl WallSegment {
+    /// Distance from `x` to the segment.
+    pub fn distance(&self, x: Vec2) -> f64 {
+        let d = self.b - self.a;
+        let s = ((x - self.a).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+        (x - (self.a + d * s)).norm()
+    }
+
+    /// Unit vector from the closest point of the segment towards `x` (zero if `x` is on it).
+    pub fn normal_towards(&self, x: Vec2) -> Vec2 {
+        let d = self.b - self.a;
+        let s = ((x - self.a).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+        let r = x - (self.a + d * s);
+        let n = r.norm();
+        if n > 0.0 {
+            r / n
+        } else {
+            Vec2::zeros()
+        }
+    }
+
+    /// Does the path from `p` to `q` cross the segment (proper crossing)?
+    pub fn crossed_by(&self, p: Vec2, q: Vec2) -> bool {
+        let cross = |o: Vec2, a: Vec2, b: Vec2| (a - o).perp(&(b - o));
+        let d1 = cross(self.a, self.b, p);
+        let d2 = cross(self.a, self.b, q);
+        let d3 = cross(p, q, self.a);
+        let d4 = cross(p, q, self.b);
+        d1 * d2 < 0.0 && d3 * d4 < 0.0
+    }
+}
+
+/// The wall segments of a scene.
+pub fn wall_segments(walls: &[WallConfig]) -> Vec<WallSegment> {
+    let mut out = Vec::new();
+    for (w, wall) in walls.iter().enumerate() {
+        for seg in wall.polyline.windows(2) {
+            out.push(WallSegment {
+                a: Vec2::new(seg[0][0], seg[0][1]),
+                b: Vec2::new(seg[1][0], seg[1][1]),
+                wall: w as u16,
+            });
+        }
+    }
+    out
+}
+
+/// Seeds the initial cloud: wall nodes along every wall polyline at spacing ≈ h, then fluid
+/// nodes on a lattice of spacing h in every region (skipping lattice points on a wall or already
+/// taken by an earlier region), with the initial pressure of the scene.
+pub fn seed(cfg: &FluidConfig, walls: &[WallConfig], gravity: Vec2) -> Result<Nodes, FluidError> {
+    let h = cfg.spacing;
+    let mut nodes = Nodes::default();
+    let mut grid = PointHash::new(h);
+    for (w, wall) in walls.iter().enumerate() {
+        let v = Vec2::new(wall.velocity[0], wall.velocity[1]);
+        for seg in wall.polyline.windows(2) {
+            let a = Vec2::new(seg[0][0], seg[0][1]);
+            let b = Vec2::new(seg[1][0], seg[1][1]);
+            let n = ((b - a).norm() / h).round().max(1.0) as usize;
+            for k in 0..=n {
+                let x = a + (b - a) * (k as f64 / n as f64);
+                if grid.any_within(&nodes.x, x, 0.25 * h) {
+                    continue;
+                }
+                grid.insert(x, nodes.len());
+                nodes.push(x, v, 0.0, NodeKind::Wall(w as u16));
+            }
+        }
+    }
+    let segments = wall_segments(walls);
+    let (lo, hi) = bounding_box(nodes.x.iter());
+    let g = gravity.norm();
+    let up = if g > 0.0 { -gravity / g } else { Vec2::new(0.0, 1.0) };
+    for (r, region) in cfg.regions.iter().enumerate() {
+        let (lattice, top) = region_lattice(region, h, up);
+        let before = nodes.len();
+        for x in lattice {
+            if segments.iter().any(|s| s.distance(x) < 0.5 * h) {
+                continue;
+            }
+            if grid.any_within(&nodes.x, x, 0.5 * h) {
+                continue;
+            }
+            let p = match cfg.initial_pressure {
+                InitialPressure::Hydrostatic => -cfg.density * g * (top - x.dot(&up)),
+                InitialPressure::Zero => 0.0,
+            };
+            grid.insert(x, nodes.len());
+            nodes.push(x, Vec2::zeros(), p, NodeKind::Fluid);
+        }
+        if nodes.len() == before {
+            return Err(FluidError::InvalidField {
+                field: format!("fluid.regions[{r}]"),
+                reason: "the region holds no fluid node (it is covered by walls or by earlier regions)"
+                    .into(),
+            });
+        }
+        if !walls.is_empty() {
+            let outside = nodes.x[before..]
+                .iter()
+                .any(|x| x.x < lo.x - h || x.y < lo.y - h || x.x > hi.x + h || x.y > hi.y + h);
+            if outside {
+                return Err(FluidError::InvalidField {
+                    field: format!("fluid.regions[{r}]"),
+                    reason: format!(
+                        "fluid lies outside every wall (walls span [{:.4}, {:.4}] x [{:.4}, {:.4}] m)",
+                        lo.x, hi.x, lo.y, hi.y
+                    ),
+                });
+            }
+        }
+    }
+    Ok(nodes)
+}
+
+fn bounding_box<'a>(pts: impl Iterator<Item = &'a Vec2>) -> (Vec2, Vec2) {
+    let mut lo = Vec2::repeat(f64::INFINITY);
+    let mut hi = Vec2::repeat(f64::NEG_INFINITY);
+    for p in pts {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    (lo, hi)
+}
+
+/// Lattice points of a region at spacing ≈ h, and the region's highest point along `up`.
+fn region_lattice(region: &Region, h: f64, up: Vec2) -> (Vec<Vec2>, f64) {
+    let verts: Vec<Vec2> = match region {
+        Region::Rectangle { min, max } => vec![
+            Vec2::new(min[0], min[1]),
+            Vec2::new(max[0], min[1]),
+            Vec2::new(max[0], max[1]),
+            Vec2::new(min[0], max[1]),
+        ],
+        Region::Polygon { vertices } => vertices.iter().map(|v| Vec2::new(v[0], v[1])).collect(),
+    };
+    let top = verts.iter().map(|v| v.dot(&up)).fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = bounding_box(verts.iter());
+    let nx = ((hi.x - lo.x) / h).round().max(1.0) as usize;
+    let ny = ((hi.y - lo.y) / h).round().max(1.0) as usize;
+    let (hx, hy) = ((hi.x - lo.x) / nx as f64, (hi.y - lo.y) / ny as f64);
+    let mut pts = Vec::with_capacity((nx + 1) * (ny + 1));
+    for j in 0..=ny {
+        for i in 0..=nx {
+            let x = Vec2::new(lo.x + i as f64 * hx, lo.y + j as f64 * hy);
+            if matches!(region, Region::Rectangle { .. }) || inside_or_on(&verts, x, 1e-9 * h) {
+                pts.push(x);
+            }
+        }
+    }
+    (pts, top)
+}
+
+/// Point in polygon (even-odd), counting points within `tol` of an edge as inside.
+fn inside_or_on(poly: &[Vec2], x: Vec2, tol: f64) -> bool {
+    let n = poly.len();
+    let mut inside = false;
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        let seg = WallSegment { a, b, wall: 0 };
+        if seg.distance(x) <= tol {
+            return true;
+        }
+        if (a.y > x.y) != (b.y > x.y) {
+            let xc = a.x + (x.y - a.y) / (b.y - a.y) * (b.x - a.x);
+            if x.x < xc {
+                inside = !inside;
+            }
+        }
+    }
+    inside
+}
+
+/// A uniform hash grid of point indices for "is there a point within r" queries during seeding
+/// and node management; O(1) per query for r ≤ cell size.
+pub struct PointHash {
+    cell: f64,
+    map: std::collections::HashMap<(i64, i64), Vec<usize>>,
+}
+
+impl PointHash {
+    /// An empty grid with square cells of side `cell`.
+    pub fn new(cell: f64) -> Self {
+        Self {
+            cell,
+            map: std::collections::HashMap::new(),
+        }
+    }
+
+    fn key(&self, x: Vec2) -> (i64, i64) {
+        ((x.x / self.cell).floor() as i64, (x.y / self.cell).floor() as i64)
+    }
+
+    /// Records point `index` at position `x`.
+    pub fn insert(&mut self, x: Vec2, index: usize) {
+        let k = self.key(x);
+        self.map.entry(k).or_default().push(index);
+    }
+
+    /// Forgets point `index` recorded at position `x`.
+    pub fn remove(&mut self, x: Vec2, index: usize) {
+        let k = self.key(x);
+        if let Some(list) = self.map.get_mut(&k) {
+            list.retain(|&i| i != index);
+        }
+    }
+
+    /// Calls `f` with every recorded index in the 3 × 3 cells around `x`.
+    pub fn for_each_near(&self, x: Vec2, mut f: impl FnMut(usize)) {
+        let (kx, ky) = self.key(x);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                if let Some(list) = self.map.get(&(kx + dx, ky + dy)) {
+                    list.iter().for_each(|&i| f(i));
+                }
+            }
+        }
+    }
+
+    /// Is any recorded point within `r` (≤ cell size) of `x`? `pos` maps indices to positions.
+    pub fn any_within(&self, pos: &[Vec2], x: Vec2, r: f64) -> bool {
+        let mut found = false;
+        self.for_each_near(x, |i| found |= (pos[i] - x).norm() < r);
+        found
+    }
+}

@@ -1,0 +1,470 @@
+//! The PFEM time step (Sections 9 and 10).
+//!
+//! [`FluidSolver::step`] advances the cloud from tⁿ to tⁿ⁺¹:
+//! 1. **Remesh** (Section 10.1): node management, Delaunay triangulation of all nodes, alpha
+//!    shape → fluid elements and free surface.
+//! 2. **Time step** (Remark 9): Δt = min(cfl · l^e/|v| over elements, Δt_b near walls, dt_max).
+//! 3. **Iteration matrices** (Remark 5): H_v and H_p on the geometry at tⁿ, factored once.
+//! 4. **Newton-type loop** k = 1, 2, …: Step 1 velocity increments (Eq. 28), Step 2 velocity
+//!    update (Eq. 29a), Step 3 pressures (Eq. 30), Step 4 positions (Eq. 31a), Steps 5–7 the
+//!    coupling fields n_f and f^pf (held fixed by a fluid-only run; set by the coupling through
+//!    [`Nodes::n_f`] and [`Nodes::f_pf`]), Step 8 convergence (Eq. 32).
+//! 5. **Commit**: the step is accepted unless a node crossed a wall or an element inverted, in
+//!    which case it is redone with half the time step (Section 10.2: no node leaks through).
+//!
+//! Nodes in no fluid element (drops, splashes) fly ballistically under gravity and rejoin the
+//! fluid when the alpha shape meshes them again.
+
+use crate::config::{FluidConfig, WallConfig};
+use crate::error::FluidError;
+use crate::fic::assembly::{self, DofMap, IterationState, Material, StepGeometry, NONE};
+use crate::linear::{LowerTriplets, SpdSolver};
+use crate::mesh::node_management::{self, NodeChanges};
+use crate::mesh::{signed_area, Mesh};
+use crate::nodes::{self, Nodes, Vec2, WallSegment};
+use std::time::Instant;
+
+/// Wall-clock seconds spent in each phase, summed over the run.
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub struct PhaseTimes {
+    /// Node management, Delaunay and alpha shape.
+    pub remesh: f64,
+    /// Element geometry, matrix and residual assembly.
+    pub assemble: f64,
+    /// Sparse factorizations and triangular solves.
+    pub solve: f64,
+}
+
+/// What one accepted step did.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StepReport {
+    /// Time at the end of the step, s.
+    pub t: f64,
+    /// Time step taken, s.
+    pub dt: f64,
+    /// Newton-type iterations of the accepted attempt.
+    pub iterations: usize,
+    /// Did Eq. (32) hold within `max_iterations`?
+    pub converged: bool,
+    /// Attempts rejected (node crossing a wall or inverted element) before acceptance.
+    pub rejected: usize,
+    /// Fluid volume (area) of the mesh at the end of the step, m².
+    pub volume: f64,
+    /// Volume of the mesh before the remesh at the start of this step (old connectivity at
+    /// the new positions), m².
+    pub volume_before_remesh: f64,
+    /// Volume right after the remesh, m².
+    pub volume_after_remesh: f64,
+    /// Node management counts of this step's remesh.
+    pub changes: NodeChanges,
+    /// Fluid nodes in no element (flying ballistically).
+    pub isolated: usize,
+}
+
+/// Largest number of halvings of Δt before a step is declared failed.
+const MAX_ATTEMPTS: usize = 12;
+
+/// The 2D PFEM fluid solver: the cloud, its mesh and the scratch of the Newton loop.
+pub struct FluidSolver {
+    /// Scene settings.
+    pub cfg: FluidConfig,
+    /// Material constants.
+    pub material: Material,
+    /// Gravity, m/s².
+    pub gravity: Vec2,
+    /// Walls, as segments (moved with their prescribed velocity).
+    pub walls: Vec<WallSegment>,
+    wall_velocity: Vec<Vec2>,
+    /// The cloud of nodes.
+    pub nodes: Nodes,
+    /// The current mesh (built at the start of the last step, on the positions at its tⁿ).
+    pub mesh: Mesh,
+    /// Current time, s.
+    pub t: f64,
+    /// Phase times.
+    pub times: PhaseTimes,
+    /// Linear solvers (symbolic reuse statistics live here).
+    pub velocity_solver: SpdSolver,
+    /// Pressure solver.
+    pub pressure_solver: SpdSolver,
+    scratch: Scratch,
+}
+
+#[derive(Default)]
+struct Scratch {
+    hv: LowerTriplets,
+    hp: LowerTriplets,
+    r: Vec<f64>,
+    rhs: Vec<f64>,
+    x_old: Vec<Vec2>,
+    v_old: Vec<Vec2>,
+    p_old: Vec<f64>,
+    v_prev: Vec<Vec2>,
+    p_prev: Vec<f64>,
+}
+
+impl FluidSolver {
+    /// Seeds the cloud of a validated scene and builds the first mesh.
+    pub fn new(cfg: FluidConfig, walls: &[WallConfig], gravity: [f64; 2]) -> Result<Self, FluidError> {
+        cfg.validate(walls)?;
+        let gravity = Vec2::new(gravity[0], gravity[1]);
+        let nodes = nodes::seed(&cfg, walls, gravity)?;
+        let material = Material {
+            density: cfg.density,
+            viscosity: cfg.viscosity,
+            bulk_modulus: cfg.bulk_modulus(),
+        };
+        let mesh = Mesh::build(&nodes, cfg.spacing, cfg.remesh.alpha, up(gravity));
+        let initial = cfg.initial_pressure;
+        let mut solver = Self {
+            material,
+            gravity,
+            walls: nodes::wall_segments(walls),
+            wall_velocity: walls.iter().map(|w| Vec2::new(w.velocity[0], w.velocity[1])).collect(),
+            nodes,
+            mesh,
+            t: 0.0,
+            times: PhaseTimes::default(),
+            velocity_solver: SpdSolver::default(),
+            pressure_solver: SpdSolver::default(),
+            scratch: Scratch::default(),
+            cfg,
+        };
+        if initial == crate::config::InitialPressure::Hydrostatic {
+            solver.initial_static_pressure()?;
+        }
+        Ok(solver)
+    }
+
+    /// The pressure of the fluid at rest in its initial shape: Step 3 (Eq. 30a) with v = 0.
+    /// Under a horizontal free surface this is p = −ρ g·depth (compression negative); for a
+    /// column released at t = 0 (dam break) it is the pressure at the instant of release.
+    fn initial_static_pressure(&mut self) -> Result<(), FluidError> {
+        let dt = self.cfg.solver.dt_max;
+        let mat = self.material;
+        self.save_old_state();
+        let dofs = DofMap::new(&self.nodes, &self.mesh);
+        let geo = StepGeometry::new(&self.nodes.x, &self.mesh, &mat, dt);
+        assembly::assemble_pressure_matrix(&self.mesh, &self.nodes.x, &geo, &dofs, &mat, dt, &mut self.scratch.hp);
+        let hp = self
+            .pressure_solver
+            .factor(&self.scratch.hp)
+            .map_err(|e| FluidError::Factorization { matrix: "H_p", t: 0.0, detail: e.0 })?;
+        let mut rhs = vec![0.0; dofs.n_pressure];
+        assembly::pressure_rhs(&self.mesh, &geo, &dofs, &mat, dt, &self.iteration_state(self.gravity * mat.density), false, &mut rhs);
+        hp.solve_in_place(&mut rhs);
+        for i in 0..self.nodes.len() {
+            let d = dofs.pressure[i];
+            self.nodes.p[i] = if d != NONE { rhs[d as usize] } else { 0.0 };
+        }
+        Ok(())
+    }
+
+    /// Fluid volume of the current mesh at the current positions, m².
+    pub fn volume(&self) -> f64 {
+        self.mesh.volume(&self.nodes.x)
+    }
+
+    /// Kinetic energy of the fluid, ½ Σ m_i |v_i|² with lumped nodal masses, J per m.
+    pub fn kinetic_energy(&self) -> f64 {
+        let (x, v) = (&self.nodes.x, &self.nodes.v);
+        let rho = self.material.density;
+        self.mesh
+            .elements
+            .iter()
+            .map(|e| {
+                let m = rho * signed_area(x, e) / 3.0;
+                e.iter().map(|&i| 0.5 * m * v[i as usize].norm_squared()).sum::<f64>()
+            })
+            .sum()
+    }
+
+    /// Advances one step of at most `dt_limit` seconds (the caller's end time or output time).
+    pub fn step(&mut self, dt_limit: f64) -> Result<StepReport, FluidError> {
+        let mut report = StepReport {
+            volume_before_remesh: self.volume(),
+            ..Default::default()
+        };
+        let t0 = Instant::now();
+        report.changes = self.remesh();
+        report.volume_after_remesh = self.volume();
+        self.times.remesh += t0.elapsed().as_secs_f64();
+
+        let mut dt = self.time_step().min(dt_limit);
+        self.save_old_state();
+        for attempt in 0..MAX_ATTEMPTS {
+            let (iterations, converged) = self.newton_loop(dt)?;
+            match self.check_step() {
+                Ok(()) => {
+                    report.t = self.t + dt;
+                    report.dt = dt;
+                    report.iterations = iterations;
+                    report.converged = converged;
+                    report.rejected = attempt;
+                    self.t += dt;
+                    self.commit_coupling_fields();
+                    report.volume = self.volume();
+                    report.isolated = (0..self.nodes.len())
+                        .filter(|&i| self.nodes.is_fluid(i) && !self.mesh.in_mesh[i])
+                        .count();
+                    return Ok(report);
+                }
+                Err(reason) => {
+                    self.restore_old_state();
+                    if attempt + 1 == MAX_ATTEMPTS {
+                        return Err(FluidError::StepFailed {
+                            t: self.t,
+                            attempts: MAX_ATTEMPTS,
+                            dt,
+                            reason,
+                        });
+                    }
+                    dt *= 0.5;
+                }
+            }
+        }
+        unreachable!()
+    }
+
+    /// Section 10.1: node management, then Delaunay and the alpha shape.
+    fn remesh(&mut self) -> NodeChanges {
+        let h = self.cfg.spacing;
+        let params = self.cfg.remesh;
+        let mut changes = NodeChanges::default();
+        let keep = node_management::removal_mask(
+            &self.nodes,
+            &self.mesh.on_surface,
+            &self.walls,
+            h,
+            &params,
+            &mut changes,
+        );
+        if keep.iter().any(|k| !k) {
+            self.nodes.retain(&keep);
+        }
+        self.mesh = Mesh::build(&self.nodes, h, params.alpha, up(self.gravity));
+        if node_management::insert_in_large_triangles(&mut self.nodes, &self.mesh, h, &params, &mut changes) {
+            self.mesh = Mesh::build(&self.nodes, h, params.alpha, up(self.gravity));
+        }
+        changes
+    }
+
+    /// Remark 9: Δt = min(cfl · min_e l^e / |v|_e, Δt_b, dt_max), where |v|_e is the largest
+    /// nodal speed of element e and Δt_b lets no node travel more than `wall_step_fraction` of
+    /// its distance to a wall it approaches.
+    pub fn time_step(&self) -> f64 {
+        let s = &self.cfg.solver;
+        let (x, v) = (&self.nodes.x, &self.nodes.v);
+        let mut dt = s.dt_max;
+        for e in &self.mesh.elements {
+            let speed = e.iter().map(|&i| v[i as usize].norm()).fold(0.0, f64::max);
+            if speed > 0.0 {
+                let l = 2.0 * signed_area(x, e).abs().sqrt();
+                dt = dt.min(s.cfl * l / speed);
+            }
+        }
+        let reach = 2.0 * self.cfg.spacing;
+        for i in 0..self.nodes.len() {
+            if !self.nodes.is_fluid(i) {
+                continue;
+            }
+            for w in &self.walls {
+                let d = w.distance(x[i]);
+                if d > reach + v[i].norm() * dt {
+                    continue;
+                }
+                let approach = -(v[i] - self.wall_velocity[w.wall as usize]).dot(&w.normal_towards(x[i]));
+                if approach > 0.0 && d > 0.0 {
+                    dt = dt.min(s.wall_step_fraction * d / approach);
+                }
+            }
+        }
+        dt
+    }
+
+    fn save_old_state(&mut self) {
+        let s = &mut self.scratch;
+        s.x_old.clone_from(&self.nodes.x);
+        s.v_old.clone_from(&self.nodes.v);
+        s.p_old.clone_from(&self.nodes.p);
+    }
+
+    fn restore_old_state(&mut self) {
+        let s = &self.scratch;
+        self.nodes.x.clone_from(&s.x_old);
+        self.nodes.v.clone_from(&s.v_old);
+        self.nodes.p.clone_from(&s.p_old);
+    }
+
+    /// Steps 1–8 of Section 9 for one time step of length `dt`. Returns the iteration count and
+    /// whether Eq. (32) was met.
+    fn newton_loop(&mut self, dt: f64) -> Result<(usize, bool), FluidError> {
+        let ta = Instant::now();
+        let mat = self.material;
+        let params = self.cfg.solver;
+        let dofs = DofMap::new(&self.nodes, &self.mesh);
+        let geo = StepGeometry::new(&self.scratch.x_old, &self.mesh, &mat, dt);
+        assembly::assemble_velocity_matrix(&self.mesh, &geo, &dofs, &mat, dt, params.theta, &mut self.scratch.hv);
+        assembly::assemble_pressure_matrix(&self.mesh, &self.scratch.x_old, &geo, &dofs, &mat, dt, &mut self.scratch.hp);
+        self.times.assemble += ta.elapsed().as_secs_f64();
+
+        let ts = Instant::now();
+        let t = self.t;
+        let hv = self
+            .velocity_solver
+            .factor(&self.scratch.hv)
+            .map_err(|e| FluidError::Factorization { matrix: "H_v", t, detail: e.0 })?;
+        let hp = self
+            .pressure_solver
+            .factor(&self.scratch.hp)
+            .map_err(|e| FluidError::Factorization { matrix: "H_p", t, detail: e.0 })?;
+        self.times.solve += ts.elapsed().as_secs_f64();
+
+        // Initialize: ⁿ⁺¹(x, v, p)¹ = ⁿ(x, v, p); walls move with their prescribed velocity.
+        let n = self.nodes.len();
+        let body_force = self.gravity * mat.density;
+        for i in 0..n {
+            if let nodes::NodeKind::Wall(w) = self.nodes.kind[i] {
+                self.nodes.v[i] = self.wall_velocity[w as usize];
+            }
+        }
+        let h = self.cfg.spacing;
+        let g = self.gravity.norm().max(1e-12);
+        let v_floor = 1e-6 * (g * h).sqrt();
+        let p_floor = 1e-6 * mat.density * g * h;
+        let v_old_norm = rms(self.scratch.v_old.iter().enumerate().filter(|(i, _)| dofs.velocity[*i] != NONE).map(|(_, v)| v.norm_squared()));
+        let p_old_norm = rms(self.scratch.p_old.iter().enumerate().filter(|(i, _)| dofs.pressure[*i] != NONE).map(|(_, p)| p * p));
+
+        self.scratch.r.resize(dofs.n_velocity, 0.0);
+        self.scratch.rhs.resize(dofs.n_pressure, 0.0);
+        let mut converged = false;
+        let mut k = 0;
+        while k < params.max_iterations {
+            k += 1;
+            self.scratch.v_prev.clone_from(&self.nodes.v);
+            self.scratch.p_prev.clone_from(&self.nodes.p);
+
+            // Step 1: H_v Δv = −r̄_m (Eq. 28a).
+            let ta = Instant::now();
+            let mut r = std::mem::take(&mut self.scratch.r);
+            assembly::momentum_residual(&self.mesh, &geo, &dofs, &mat, dt, &self.iteration_state(body_force), &mut r);
+            self.scratch.r = r;
+            self.times.assemble += ta.elapsed().as_secs_f64();
+            let ts = Instant::now();
+            for r in self.scratch.r.iter_mut() {
+                *r = -*r;
+            }
+            hv.solve_in_place(&mut self.scratch.r);
+            self.times.solve += ts.elapsed().as_secs_f64();
+
+            // Step 2: ⁿ⁺¹v^{k+1} = ⁿ⁺¹v^k + Δv (Eq. 29a); ballistic nodes: vⁿ + g Δt.
+            for i in 0..n {
+                let d = dofs.velocity[i];
+                if d != NONE {
+                    let d = d as usize;
+                    self.nodes.v[i] += Vec2::new(self.scratch.r[d], self.scratch.r[d + 1]);
+                } else if self.nodes.is_fluid(i) {
+                    self.nodes.v[i] = self.scratch.v_old[i] + self.gravity * dt;
+                }
+            }
+
+            // Step 3: H_p ⁿ⁺¹p^{k+1} = M1 pⁿ/Δt + Qᵀ ⁿ⁺¹v^{k+1} + f_p (Eq. 30a).
+            let ta = Instant::now();
+            let mut rhs = std::mem::take(&mut self.scratch.rhs);
+            assembly::pressure_rhs(&self.mesh, &geo, &dofs, &mat, dt, &self.iteration_state(body_force), params.free_surface_terms, &mut rhs);
+            self.scratch.rhs = rhs;
+            self.times.assemble += ta.elapsed().as_secs_f64();
+            let ts = Instant::now();
+            hp.solve_in_place(&mut self.scratch.rhs);
+            self.times.solve += ts.elapsed().as_secs_f64();
+            for i in 0..n {
+                let d = dofs.pressure[i];
+                self.nodes.p[i] = if d != NONE { self.scratch.rhs[d as usize] } else { 0.0 };
+            }
+
+            // Step 4: ⁿ⁺¹x^{k+1} = ⁿx + ½(ⁿ⁺¹v^{k+1} + ⁿv) Δt (Eq. 31a); walls move rigidly.
+            for i in 0..n {
+                self.nodes.x[i] = self.scratch.x_old[i] + (self.nodes.v[i] + self.scratch.v_old[i]) * (0.5 * dt);
+            }
+
+            // Steps 5–7: n_f and f^pf come from the coupling; a fluid-only run holds them.
+
+            // Step 8: Eq. (32), relative to max(‖ⁿv‖, ‖ⁿ⁺¹v^{k+1}‖) with a floor far below any
+            // physical scale, so a fluid at rest converges.
+            let dv = rms((0..n).filter(|&i| dofs.velocity[i] != NONE).map(|i| (self.nodes.v[i] - self.scratch.v_prev[i]).norm_squared()));
+            let dp = rms((0..n).filter(|&i| dofs.pressure[i] != NONE).map(|i| (self.nodes.p[i] - self.scratch.p_prev[i]).powi(2)));
+            let v_norm = rms((0..n).filter(|&i| dofs.velocity[i] != NONE).map(|i| self.nodes.v[i].norm_squared()));
+            let p_norm = rms((0..n).filter(|&i| dofs.pressure[i] != NONE).map(|i| self.nodes.p[i].powi(2)));
+            if !(dv.is_finite() && dp.is_finite()) {
+                return Err(FluidError::NonFinite { what: "velocity or pressure", t: self.t });
+            }
+            if dv <= params.tolerance_velocity * v_old_norm.max(v_norm).max(v_floor)
+                && dp <= params.tolerance_pressure * p_old_norm.max(p_norm).max(p_floor)
+            {
+                converged = true;
+                break;
+            }
+        }
+        Ok((k, converged))
+    }
+
+    fn iteration_state(&self, body_force: Vec2) -> IterationState<'_> {
+        IterationState {
+            v_old: &self.scratch.v_old,
+            p_old: &self.scratch.p_old,
+            v: &self.nodes.v,
+            p: &self.nodes.p,
+            x: &self.nodes.x,
+            body_force,
+            n_f: &self.nodes.n_f,
+            n_f_old: &self.nodes.n_f_old,
+            f_pf: &self.nodes.f_pf,
+        }
+    }
+
+    /// Section 10.2: reject a step in which a fluid node crossed a wall or a fluid element
+    /// turned inside out.
+    fn check_step(&self) -> Result<(), String> {
+        let (x0, x1) = (&self.scratch.x_old, &self.nodes.x);
+        for i in 0..self.nodes.len() {
+            if !self.nodes.is_fluid(i) {
+                continue;
+            }
+            if let Some(w) = self.walls.iter().find(|w| w.crossed_by(x0[i], x1[i])) {
+                return Err(format!(
+                    "fluid node at ({:.5}, {:.5}) would cross wall {}",
+                    x0[i].x, x0[i].y, w.wall
+                ));
+            }
+        }
+        if let Some(e) = self.mesh.elements.iter().find(|e| signed_area(x1, e) <= 0.0) {
+            let c = (x1[e[0] as usize] + x1[e[1] as usize] + x1[e[2] as usize]) / 3.0;
+            return Err(format!("element at ({:.5}, {:.5}) would invert", c.x, c.y));
+        }
+        Ok(())
+    }
+
+    /// On acceptance, the coupling fields at tⁿ⁺¹ become those at tⁿ of the next step.
+    fn commit_coupling_fields(&mut self) {
+        self.nodes.n_f_old.clone_from(&self.nodes.n_f);
+    }
+}
+
+/// Unit vector against gravity, if there is gravity.
+fn up(gravity: Vec2) -> Option<Vec2> {
+    let g = gravity.norm();
+    (g > 0.0).then(|| -gravity / g)
+}
+
+fn rms(squares: impl Iterator<Item = f64>) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for q in squares {
+        s += q;
+        n += 1;
+    }
+    if n == 0 {
+        0.0
+    } else {
+        (s / n as f64).sqrt()
+    }
+}
