@@ -95,6 +95,16 @@ pub struct SolverParams {
     pub max_iterations: usize,
     /// θ of the bulk tangent matrix K_v, Eq. (28c), 0 < θ ≤ 1.
     pub theta: f64,
+    /// How each iteration solves for velocity and pressure: `"monolithic"` (one coupled
+    /// velocity–pressure solve per iteration) or `"staggered"` (the paper's Steps 1 and 3 with the
+    /// bulk tangent K_v and `theta`). See the solver's module documentation for why the default
+    /// is monolithic.
+    pub scheme: Scheme,
+    /// Where the volumetric strain rate ε_v of the mass balance is evaluated: `"mid_step"`
+    /// (ε_v of the mean velocity ½(ⁿv + ⁿ⁺¹v) on the mid-step configuration, so that the element
+    /// areas after the trapezoidal position update Eq. (31a) change exactly as the mass balance
+    /// prescribes) or `"paper"` (ε_v of ⁿ⁺¹v on the configuration at tⁿ, Remark 5).
+    pub mass_balance: MassBalance,
     /// Include the free-surface terms ρ Dv_n/Dt and 2μ ∂v_n/∂n of f_p (Box 1), evaluated from the
     /// previous iterate (Remark 3).
     pub free_surface_terms: bool,
@@ -110,9 +120,31 @@ impl Default for SolverParams {
             tolerance_pressure: 1e-3,
             max_iterations: 20,
             theta: 1.0,
-            free_surface_terms: true,
+            scheme: Scheme::Monolithic,
+            mass_balance: MassBalance::MidStep,
+            free_surface_terms: false,
         }
     }
+}
+
+/// The solution scheme of one Newton-type iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Scheme {
+    /// Velocity increments and pressures from one coupled (saddle-point) system per iteration.
+    Monolithic,
+    /// The paper's Step 1 (H_v with K_v) then Step 3 (H_p), one after the other.
+    Staggered,
+}
+
+/// Where ε_v of the mass balance is evaluated (see [`SolverParams::mass_balance`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MassBalance {
+    /// ε_v(½(ⁿv + ⁿ⁺¹v)) on ½(ⁿx + ⁿ⁺¹x).
+    MidStep,
+    /// ε_v(ⁿ⁺¹v) on ⁿx, as Remark 5 reads.
+    Paper,
 }
 
 /// Remeshing settings (Section 10.1) and node management. Lengths are multiples of the spacing h.

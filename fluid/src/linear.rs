@@ -16,9 +16,13 @@
 //! matrices are evaluated on the geometry at tⁿ).
 
 use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt};
+use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
 use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
-use faer::Side;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, LdltRef, SymbolicCholesky, SymmetricOrdering,
+};
+use faer::{Par, Side};
 
 /// A symmetric matrix given by its lower-triangle entries (row ≥ col), duplicates summed.
 #[derive(Debug, Default, Clone)]
@@ -49,10 +53,12 @@ impl LowerTriplets {
     }
 }
 
-/// A factored SPD matrix ready for repeated solves.
+/// A factored matrix ready for repeated solves.
 pub enum Factor {
     /// Sparse Cholesky.
     Cholesky(Llt<usize, f64>),
+    /// Sparse LDLᵀ (quasi-definite matrices).
+    Ldlt(Ldlt),
     /// Sparse LU (fallback).
     Lu(Lu<usize, f64>),
     /// A 0 × 0 system.
@@ -66,6 +72,7 @@ impl Factor {
         match self {
             Factor::Cholesky(f) => f.solve_in_place(col),
             Factor::Lu(f) => f.solve_in_place(col),
+            Factor::Ldlt(f) => f.solve_in_place(col),
             Factor::Empty => {}
         }
     }
@@ -140,6 +147,199 @@ impl SpdSolver {
                     .map_err(|e| FactorError(format!("neither Cholesky nor LU: {e:?}")))
             }
         }
+    }
+}
+
+/// A general sparse matrix as (row, col, value) entries, duplicates summed.
+#[derive(Debug, Default, Clone)]
+pub struct Triplets {
+    /// Matrix size (square).
+    pub n: usize,
+    /// (row, col) of each entry.
+    pub index: Vec<Pair<usize, usize>>,
+    /// Value of each entry.
+    pub value: Vec<f64>,
+}
+
+impl Triplets {
+    /// Empties the list for a matrix of size `n`, keeping the allocations.
+    pub fn reset(&mut self, n: usize) {
+        self.n = n;
+        self.index.clear();
+        self.value.clear();
+    }
+
+    /// Adds `value` at (row, col).
+    #[inline]
+    pub fn add(&mut self, row: usize, col: usize, value: f64) {
+        self.index.push(Pair { row, col });
+        self.value.push(value);
+    }
+}
+
+/// Factors general (here: symmetric indefinite) matrices by sparse LU, reusing the pattern and
+/// the symbolic analysis while the pattern does not change.
+#[derive(Default)]
+pub struct LuSolver {
+    cached: Option<CachedLu>,
+    /// Number of symbolic analyses done.
+    pub symbolic_count: usize,
+    /// Number of symbolic analyses skipped because the pattern was unchanged.
+    pub symbolic_reused: usize,
+}
+
+struct CachedLu {
+    index: Vec<Pair<usize, usize>>,
+    n: usize,
+    pattern: SymbolicSparseColMat<usize>,
+    argsort: Argsort<usize>,
+    symbolic: SymbolicLu<usize>,
+}
+
+impl LuSolver {
+    /// Factors the matrix.
+    pub fn factor(&mut self, m: &Triplets) -> Result<Factor, FactorError> {
+        if m.n == 0 {
+            return Ok(Factor::Empty);
+        }
+        let reuse = matches!(&self.cached, Some(c) if c.n == m.n && c.index == m.index);
+        if reuse {
+            self.symbolic_reused += 1;
+        } else {
+            let (pattern, argsort) =
+                SymbolicSparseColMat::try_new_from_indices(m.n, m.n, &m.index)
+                    .map_err(|e| FactorError(format!("{e:?}")))?;
+            let symbolic = SymbolicLu::try_new(pattern.as_ref())
+                .map_err(|e| FactorError(format!("{e:?}")))?;
+            self.symbolic_count += 1;
+            self.cached = Some(CachedLu {
+                index: m.index.clone(),
+                n: m.n,
+                pattern,
+                argsort,
+                symbolic,
+            });
+        }
+        let c = self.cached.as_ref().unwrap();
+        let mat = SparseColMat::new_from_argsort(c.pattern.clone(), &c.argsort, &m.value)
+            .map_err(|e| FactorError(format!("{e:?}")))?;
+        Lu::try_new_with_symbolic(c.symbolic.clone(), mat.as_ref())
+            .map(Factor::Lu)
+            .map_err(|e| FactorError(format!("{e:?}")))
+    }
+}
+
+/// A numeric LDLᵀ factorization with its symbolic analysis.
+pub struct Ldlt {
+    symbolic: std::sync::Arc<SymbolicCholesky<usize>>,
+    values: Vec<f64>,
+}
+
+impl Ldlt {
+    fn solve_in_place(&self, rhs: faer::ColMut<'_, f64>) {
+        let mut rhs = rhs;
+        let req = self.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
+        let mut mem = MemBuffer::new(req);
+        LdltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
+            faer::Conj::No,
+            rhs.as_mat_mut(),
+            Par::Seq,
+            MemStack::new(&mut mem),
+        );
+    }
+}
+
+/// Factors symmetric quasi-definite matrices, `[A  B; Bᵀ −C]` with A and C positive definite,
+/// by sparse LDLᵀ without pivoting. Such matrices are strongly factorizable: LDLᵀ exists for every
+/// symmetric permutation (Vanderbei, SIAM J. Optim. 5, 1995), so the fill-reducing AMD ordering
+/// of the Cholesky analysis can be used as is. An LU fallback covers a matrix that turns out
+/// not to be quasi-definite (counted).
+#[derive(Default)]
+pub struct LdltSolver {
+    cached: Option<CachedLdlt>,
+    /// Number of symbolic analyses done.
+    pub symbolic_count: usize,
+    /// Number of symbolic analyses skipped because the pattern was unchanged.
+    pub symbolic_reused: usize,
+    /// Number of LU fallbacks.
+    pub lu_fallbacks: usize,
+}
+
+struct CachedLdlt {
+    index: Vec<Pair<usize, usize>>,
+    n: usize,
+    pattern: SymbolicSparseColMat<usize>,
+    argsort: Argsort<usize>,
+    symbolic: std::sync::Arc<SymbolicCholesky<usize>>,
+}
+
+impl LdltSolver {
+    /// Factors the matrix given by its lower triangle.
+    pub fn factor(&mut self, m: &LowerTriplets) -> Result<Factor, FactorError> {
+        if m.n == 0 {
+            return Ok(Factor::Empty);
+        }
+        let reuse = matches!(&self.cached, Some(c) if c.n == m.n && c.index == m.index);
+        if reuse {
+            self.symbolic_reused += 1;
+        } else {
+            let (pattern, argsort) =
+                SymbolicSparseColMat::try_new_from_indices(m.n, m.n, &m.index)
+                    .map_err(|e| FactorError(format!("{e:?}")))?;
+            let symbolic = factorize_symbolic_cholesky(
+                pattern.as_ref(),
+                Side::Lower,
+                SymmetricOrdering::Amd,
+                Default::default(),
+            )
+            .map_err(|e| FactorError(format!("{e:?}")))?;
+            self.symbolic_count += 1;
+            self.cached = Some(CachedLdlt {
+                index: m.index.clone(),
+                n: m.n,
+                pattern,
+                argsort,
+                symbolic: std::sync::Arc::new(symbolic),
+            });
+        }
+        let c = self.cached.as_ref().unwrap();
+        let mat = SparseColMat::new_from_argsort(c.pattern.clone(), &c.argsort, &m.value)
+            .map_err(|e| FactorError(format!("{e:?}")))?;
+        let mut values = vec![0.0; c.symbolic.len_val()];
+        let req = c.symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default());
+        let mut mem = MemBuffer::new(req);
+        let ok = c
+            .symbolic
+            .factorize_numeric_ldlt(
+                &mut values,
+                mat.as_ref(),
+                Side::Lower,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .is_ok()
+            && values.iter().all(|v| v.is_finite());
+        if ok {
+            return Ok(Factor::Ldlt(Ldlt {
+                symbolic: c.symbolic.clone(),
+                values,
+            }));
+        }
+        self.lu_fallbacks += 1;
+        let mut full = Vec::with_capacity(2 * m.value.len());
+        for (p, &v) in m.index.iter().zip(&m.value) {
+            full.push(faer::sparse::Triplet::new(p.row, p.col, v));
+            if p.row != p.col {
+                full.push(faer::sparse::Triplet::new(p.col, p.row, v));
+            }
+        }
+        let mat = SparseColMat::<usize, f64>::try_new_from_triplets(m.n, m.n, &full)
+            .map_err(|e| FactorError(format!("{e:?}")))?;
+        mat.sp_lu()
+            .map(Factor::Lu)
+            .map_err(|e| FactorError(format!("neither LDLt nor LU: {e:?}")))
     }
 }
 

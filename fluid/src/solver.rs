@@ -18,7 +18,8 @@
 use crate::config::{FluidConfig, WallConfig};
 use crate::error::FluidError;
 use crate::fic::assembly::{self, DofMap, IterationState, Material, StepGeometry, NONE};
-use crate::linear::{LowerTriplets, SpdSolver};
+use crate::config::{MassBalance, Scheme};
+use crate::linear::{Factor, LdltSolver, LowerTriplets, SpdSolver};
 use crate::mesh::node_management::{self, NodeChanges};
 use crate::mesh::{signed_area, Mesh};
 use crate::nodes::{self, Nodes, Vec2, WallSegment};
@@ -61,6 +62,12 @@ pub struct StepReport {
     pub isolated: usize,
 }
 
+/// The factored iteration matrices of one step.
+enum IterationFactors {
+    Staggered { hv: Factor, hp: Factor },
+    Monolithic { a: Factor },
+}
+
 /// Largest number of halvings of Δt before a step is declared failed.
 const MAX_ATTEMPTS: usize = 12;
 
@@ -87,6 +94,8 @@ pub struct FluidSolver {
     pub velocity_solver: SpdSolver,
     /// Pressure solver.
     pub pressure_solver: SpdSolver,
+    /// Coupled velocity–pressure solver (monolithic scheme).
+    pub coupled_solver: LdltSolver,
     scratch: Scratch,
 }
 
@@ -94,6 +103,8 @@ pub struct FluidSolver {
 struct Scratch {
     hv: LowerTriplets,
     hp: LowerTriplets,
+    coupled: LowerTriplets,
+    zeros: Vec<f64>,
     r: Vec<f64>,
     rhs: Vec<f64>,
     x_old: Vec<Vec2>,
@@ -127,6 +138,7 @@ impl FluidSolver {
             times: PhaseTimes::default(),
             velocity_solver: SpdSolver::default(),
             pressure_solver: SpdSolver::default(),
+            coupled_solver: LdltSolver::default(),
             scratch: Scratch::default(),
             cfg,
         };
@@ -151,13 +163,18 @@ impl FluidSolver {
             .factor(&self.scratch.hp)
             .map_err(|e| FluidError::Factorization { matrix: "H_p", t: 0.0, detail: e.0 })?;
         let mut rhs = vec![0.0; dofs.n_pressure];
-        assembly::pressure_rhs(&self.mesh, &geo, &dofs, &mat, dt, &self.iteration_state(self.gravity * mat.density), false, &mut rhs);
+        assembly::pressure_rhs(&self.mesh, &geo, &dofs, &mat, dt, &self.iteration_state(self.gravity * mat.density, false), false, &mut rhs);
         hp.solve_in_place(&mut rhs);
         for i in 0..self.nodes.len() {
             let d = dofs.pressure[i];
             self.nodes.p[i] = if d != NONE { rhs[d as usize] } else { 0.0 };
         }
         Ok(())
+    }
+
+    /// Node positions at the start of the last step (after its remesh), m.
+    pub fn positions_at_step_start(&self) -> &[Vec2] {
+        &self.scratch.x_old
     }
 
     /// Fluid volume of the current mesh at the current positions, m².
@@ -299,26 +316,11 @@ impl FluidSolver {
     /// Steps 1–8 of Section 9 for one time step of length `dt`. Returns the iteration count and
     /// whether Eq. (32) was met.
     fn newton_loop(&mut self, dt: f64) -> Result<(usize, bool), FluidError> {
-        let ta = Instant::now();
         let mat = self.material;
         let params = self.cfg.solver;
         let dofs = DofMap::new(&self.nodes, &self.mesh);
         let geo = StepGeometry::new(&self.scratch.x_old, &self.mesh, &mat, dt);
-        assembly::assemble_velocity_matrix(&self.mesh, &geo, &dofs, &mat, dt, params.theta, &mut self.scratch.hv);
-        assembly::assemble_pressure_matrix(&self.mesh, &self.scratch.x_old, &geo, &dofs, &mat, dt, &mut self.scratch.hp);
-        self.times.assemble += ta.elapsed().as_secs_f64();
-
-        let ts = Instant::now();
-        let t = self.t;
-        let hv = self
-            .velocity_solver
-            .factor(&self.scratch.hv)
-            .map_err(|e| FluidError::Factorization { matrix: "H_v", t, detail: e.0 })?;
-        let hp = self
-            .pressure_solver
-            .factor(&self.scratch.hp)
-            .map_err(|e| FluidError::Factorization { matrix: "H_p", t, detail: e.0 })?;
-        self.times.solve += ts.elapsed().as_secs_f64();
+        let factors = self.iteration_matrices(&dofs, &geo, dt)?;
 
         // Initialize: ⁿ⁺¹(x, v, p)¹ = ⁿ(x, v, p); walls move with their prescribed velocity.
         let n = self.nodes.len();
@@ -332,11 +334,11 @@ impl FluidSolver {
         let g = self.gravity.norm().max(1e-12);
         let v_floor = 1e-6 * (g * h).sqrt();
         let p_floor = 1e-6 * mat.density * g * h;
-        let v_old_norm = rms(self.scratch.v_old.iter().enumerate().filter(|(i, _)| dofs.velocity[*i] != NONE).map(|(_, v)| v.norm_squared()));
-        let p_old_norm = rms(self.scratch.p_old.iter().enumerate().filter(|(i, _)| dofs.pressure[*i] != NONE).map(|(_, p)| p * p));
+        let has_v = |i: usize| dofs.velocity[i] != NONE;
+        let has_p = |i: usize| dofs.pressure[i] != NONE;
+        let v_old_norm = rms((0..n).filter(|&i| has_v(i)).map(|i| self.scratch.v_old[i].norm_squared()));
+        let p_old_norm = rms((0..n).filter(|&i| has_p(i)).map(|i| self.scratch.p_old[i].powi(2)));
 
-        self.scratch.r.resize(dofs.n_velocity, 0.0);
-        self.scratch.rhs.resize(dofs.n_pressure, 0.0);
         let mut converged = false;
         let mut k = 0;
         while k < params.max_iterations {
@@ -344,42 +346,19 @@ impl FluidSolver {
             self.scratch.v_prev.clone_from(&self.nodes.v);
             self.scratch.p_prev.clone_from(&self.nodes.p);
 
-            // Step 1: H_v Δv = −r̄_m (Eq. 28a).
-            let ta = Instant::now();
-            let mut r = std::mem::take(&mut self.scratch.r);
-            assembly::momentum_residual(&self.mesh, &geo, &dofs, &mat, dt, &self.iteration_state(body_force), &mut r);
-            self.scratch.r = r;
-            self.times.assemble += ta.elapsed().as_secs_f64();
-            let ts = Instant::now();
-            for r in self.scratch.r.iter_mut() {
-                *r = -*r;
+            // Steps 1–3: velocities and pressures.
+            match &factors {
+                IterationFactors::Staggered { hv, hp } => self.velocity_then_pressure(&dofs, &geo, dt, body_force, hv, hp),
+                IterationFactors::Monolithic { a } => self.velocity_and_pressure(&dofs, &geo, dt, body_force, a),
             }
-            hv.solve_in_place(&mut self.scratch.r);
-            self.times.solve += ts.elapsed().as_secs_f64();
-
-            // Step 2: ⁿ⁺¹v^{k+1} = ⁿ⁺¹v^k + Δv (Eq. 29a); ballistic nodes: vⁿ + g Δt.
+            // Nodes in no element fly ballistically: vⁿ + g Δt.
             for i in 0..n {
-                let d = dofs.velocity[i];
-                if d != NONE {
-                    let d = d as usize;
-                    self.nodes.v[i] += Vec2::new(self.scratch.r[d], self.scratch.r[d + 1]);
-                } else if self.nodes.is_fluid(i) {
+                if !has_v(i) && self.nodes.is_fluid(i) {
                     self.nodes.v[i] = self.scratch.v_old[i] + self.gravity * dt;
                 }
-            }
-
-            // Step 3: H_p ⁿ⁺¹p^{k+1} = M1 pⁿ/Δt + Qᵀ ⁿ⁺¹v^{k+1} + f_p (Eq. 30a).
-            let ta = Instant::now();
-            let mut rhs = std::mem::take(&mut self.scratch.rhs);
-            assembly::pressure_rhs(&self.mesh, &geo, &dofs, &mat, dt, &self.iteration_state(body_force), params.free_surface_terms, &mut rhs);
-            self.scratch.rhs = rhs;
-            self.times.assemble += ta.elapsed().as_secs_f64();
-            let ts = Instant::now();
-            hp.solve_in_place(&mut self.scratch.rhs);
-            self.times.solve += ts.elapsed().as_secs_f64();
-            for i in 0..n {
-                let d = dofs.pressure[i];
-                self.nodes.p[i] = if d != NONE { self.scratch.rhs[d as usize] } else { 0.0 };
+                if !has_p(i) {
+                    self.nodes.p[i] = 0.0;
+                }
             }
 
             // Step 4: ⁿ⁺¹x^{k+1} = ⁿx + ½(ⁿ⁺¹v^{k+1} + ⁿv) Δt (Eq. 31a); walls move rigidly.
@@ -390,11 +369,13 @@ impl FluidSolver {
             // Steps 5–7: n_f and f^pf come from the coupling; a fluid-only run holds them.
 
             // Step 8: Eq. (32), relative to max(‖ⁿv‖, ‖ⁿ⁺¹v^{k+1}‖) with a floor far below any
-            // physical scale, so a fluid at rest converges.
-            let dv = rms((0..n).filter(|&i| dofs.velocity[i] != NONE).map(|i| (self.nodes.v[i] - self.scratch.v_prev[i]).norm_squared()));
-            let dp = rms((0..n).filter(|&i| dofs.pressure[i] != NONE).map(|i| (self.nodes.p[i] - self.scratch.p_prev[i]).powi(2)));
-            let v_norm = rms((0..n).filter(|&i| dofs.velocity[i] != NONE).map(|i| self.nodes.v[i].norm_squared()));
-            let p_norm = rms((0..n).filter(|&i| dofs.pressure[i] != NONE).map(|i| self.nodes.p[i].powi(2)));
+            // physical scale, so that a fluid at rest converges (RMS norms over the unknowns).
+            let (v, p) = (&self.nodes.v, &self.nodes.p);
+            let (vp, pp) = (&self.scratch.v_prev, &self.scratch.p_prev);
+            let dv = rms((0..n).filter(|&i| has_v(i)).map(|i| (v[i] - vp[i]).norm_squared()));
+            let dp = rms((0..n).filter(|&i| has_p(i)).map(|i| (p[i] - pp[i]).powi(2)));
+            let v_norm = rms((0..n).filter(|&i| has_v(i)).map(|i| v[i].norm_squared()));
+            let p_norm = rms((0..n).filter(|&i| has_p(i)).map(|i| p[i].powi(2)));
             if !(dv.is_finite() && dp.is_finite()) {
                 return Err(FluidError::NonFinite { what: "velocity or pressure", t: self.t });
             }
@@ -408,17 +389,139 @@ impl FluidSolver {
         Ok((k, converged))
     }
 
-    fn iteration_state(&self, body_force: Vec2) -> IterationState<'_> {
+    /// Assembles and factors the iteration matrices on the geometry at tⁿ (Remark 5), once per
+    /// step: H_v and H_p (staggered) or the coupled matrix (monolithic).
+    fn iteration_matrices(&mut self, dofs: &DofMap, geo: &StepGeometry, dt: f64) -> Result<IterationFactors, FluidError> {
+        let mat = self.material;
+        let t = self.t;
+        let ta = Instant::now();
+        let x_old = &self.scratch.x_old;
+        let factors = match self.cfg.solver.scheme {
+            Scheme::Staggered => {
+                assembly::assemble_velocity_matrix(&self.mesh, geo, dofs, &mat, dt, self.cfg.solver.theta, &mut self.scratch.hv);
+                assembly::assemble_pressure_matrix(&self.mesh, x_old, geo, dofs, &mat, dt, &mut self.scratch.hp);
+                self.times.assemble += ta.elapsed().as_secs_f64();
+                let ts = Instant::now();
+                let hv = self
+                    .velocity_solver
+                    .factor(&self.scratch.hv)
+                    .map_err(|e| FluidError::Factorization { matrix: "H_v", t, detail: e.0 })?;
+                let hp = self
+                    .pressure_solver
+                    .factor(&self.scratch.hp)
+                    .map_err(|e| FluidError::Factorization { matrix: "H_p", t, detail: e.0 })?;
+                self.times.solve += ts.elapsed().as_secs_f64();
+                IterationFactors::Staggered { hv, hp }
+            }
+            Scheme::Monolithic => {
+                let scale = self.pressure_row_scale();
+                assembly::assemble_coupled_matrix(&self.mesh, x_old, geo, dofs, &mat, dt, scale, &mut self.scratch.coupled);
+                self.times.assemble += ta.elapsed().as_secs_f64();
+                let ts = Instant::now();
+                let a = self
+                    .coupled_solver
+                    .factor(&self.scratch.coupled)
+                    .map_err(|e| FluidError::Factorization { matrix: "[M0/dt+K, Q; Qt, -H_p]", t, detail: e.0 })?;
+                self.times.solve += ts.elapsed().as_secs_f64();
+                IterationFactors::Monolithic { a }
+            }
+        };
+        self.scratch.r.resize(dofs.n_velocity, 0.0);
+        self.scratch.rhs.resize(dofs.n_pressure, 0.0);
+        Ok(factors)
+    }
+
+    /// Staggered Steps 1–3: H_v Δv = −r̄_m (Eq. 28a), v^{k+1} = v^k + Δv (Eq. 29a), then
+    /// H_p p^{k+1} = M1 pⁿ/Δt + Qᵀ v^{k+1} + f_p (Eq. 30a).
+    fn velocity_then_pressure(&mut self, dofs: &DofMap, geo: &StepGeometry, dt: f64, body_force: Vec2, hv: &Factor, hp: &Factor) {
+        let mat = self.material;
+        let ta = Instant::now();
+        let mut r = std::mem::take(&mut self.scratch.r);
+        assembly::momentum_residual(&self.mesh, geo, dofs, &mat, dt, &self.iteration_state(body_force, false), &mut r);
+        self.times.assemble += ta.elapsed().as_secs_f64();
+        let ts = Instant::now();
+        r.iter_mut().for_each(|x| *x = -*x);
+        hv.solve_in_place(&mut r);
+        self.times.solve += ts.elapsed().as_secs_f64();
+        self.add_velocity_increments(dofs, &r);
+        self.scratch.r = r;
+
+        let ta = Instant::now();
+        let mut rhs = std::mem::take(&mut self.scratch.rhs);
+        let fs = self.cfg.solver.free_surface_terms;
+        assembly::pressure_rhs(&self.mesh, geo, dofs, &mat, dt, &self.iteration_state(body_force, false), fs, &mut rhs);
+        self.times.assemble += ta.elapsed().as_secs_f64();
+        let ts = Instant::now();
+        hp.solve_in_place(&mut rhs);
+        self.times.solve += ts.elapsed().as_secs_f64();
+        self.set_pressures(dofs, &rhs, 0);
+        self.scratch.rhs = rhs;
+    }
+
+    /// Monolithic Steps 1–3: the velocity increments and the pressures from one coupled solve
+    /// (see [`assembly::assemble_coupled_matrix`]).
+    fn velocity_and_pressure(&mut self, dofs: &DofMap, geo: &StepGeometry, dt: f64, body_force: Vec2, a: &Factor) {
+        let mat = self.material;
+        let ta = Instant::now();
+        let (nv, np) = (dofs.n_velocity, dofs.n_pressure);
+        let mut r = std::mem::take(&mut self.scratch.r);
+        let mut rhs = std::mem::take(&mut self.scratch.rhs);
+        self.scratch.zeros.resize(self.nodes.len(), 0.0);
+        assembly::momentum_residual(&self.mesh, geo, dofs, &mat, dt, &self.iteration_state(body_force, true), &mut r);
+        let fs = self.cfg.solver.free_surface_terms;
+        assembly::pressure_rhs(&self.mesh, geo, dofs, &mat, dt, &self.iteration_state(body_force, false), fs, &mut rhs);
+        let scale = self.pressure_row_scale();
+        let mut b: Vec<f64> = r.iter().map(|x| -x).chain(rhs.iter().map(|x| -scale * x)).collect();
+        self.times.assemble += ta.elapsed().as_secs_f64();
+        let ts = Instant::now();
+        a.solve_in_place(&mut b);
+        self.times.solve += ts.elapsed().as_secs_f64();
+        self.add_velocity_increments(dofs, &b[..nv]);
+        self.set_pressures(dofs, &b[nv..nv + np], 0);
+        self.scratch.r = r;
+        self.scratch.rhs = rhs;
+    }
+
+    /// 2 with the mid-step mass balance (see [`assembly::assemble_coupled_matrix`]), else 1.
+    fn pressure_row_scale(&self) -> f64 {
+        match self.cfg.solver.mass_balance {
+            MassBalance::MidStep => 2.0,
+            MassBalance::Paper => 1.0,
+        }
+    }
+
+    fn add_velocity_increments(&mut self, dofs: &DofMap, dv: &[f64]) {
+        for (i, &d) in dofs.velocity.iter().enumerate() {
+            if d != NONE {
+                let d = d as usize;
+                self.nodes.v[i] += Vec2::new(dv[d], dv[d + 1]);
+            }
+        }
+    }
+
+    fn set_pressures(&mut self, dofs: &DofMap, p: &[f64], offset: usize) {
+        for (i, &d) in dofs.pressure.iter().enumerate() {
+            if d != NONE {
+                self.nodes.p[i] = p[offset + d as usize];
+            }
+        }
+    }
+
+    /// The fields an iteration reads; with `zero_pressure` the current pressure reads as 0
+    /// (the monolithic scheme solves for the pressure itself).
+    fn iteration_state(&self, body_force: Vec2, zero_pressure: bool) -> IterationState<'_> {
         IterationState {
             v_old: &self.scratch.v_old,
             p_old: &self.scratch.p_old,
             v: &self.nodes.v,
-            p: &self.nodes.p,
+            p: if zero_pressure { &self.scratch.zeros } else { &self.nodes.p },
             x: &self.nodes.x,
             body_force,
             n_f: &self.nodes.n_f,
             n_f_old: &self.nodes.n_f_old,
             f_pf: &self.nodes.f_pf,
+            x_old: &self.scratch.x_old,
+            mid_step: self.cfg.solver.mass_balance == MassBalance::MidStep,
         }
     }
 

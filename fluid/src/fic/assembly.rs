@@ -106,6 +106,19 @@ pub fn assemble_velocity_matrix(
     out: &mut LowerTriplets,
 ) {
     out.reset(dofs.n_velocity);
+    velocity_matrix_entries(mesh, geo, dofs, mat, dt, theta, |r, c, v| out.add(r, c, v));
+}
+
+/// Entries of M0/Δt + K + θ K_v over the velocity unknowns, passed to `add(row, col, value)`.
+pub fn velocity_matrix_entries(
+    mesh: &Mesh,
+    geo: &StepGeometry,
+    dofs: &DofMap,
+    mat: &Material,
+    dt: f64,
+    theta: f64,
+    mut add: impl FnMut(usize, usize, f64),
+) {
     let tdk = theta * dt * mat.bulk_modulus;
     for (e, t) in mesh.elements.iter().zip(&geo.triangles) {
         for i in 0..3 {
@@ -125,7 +138,7 @@ pub fn assemble_velocity_matrix(
                         if a == b {
                             v += m;
                         }
-                        out.add(ri as usize + a, cj as usize + b, v);
+                        add(ri as usize + a, cj as usize + b, v);
                     }
                 }
             }
@@ -145,13 +158,27 @@ pub fn assemble_pressure_matrix(
     out: &mut LowerTriplets,
 ) {
     out.reset(dofs.n_pressure);
+    pressure_matrix_entries(mesh, x, geo, dofs, mat, dt, |r, c, v| out.add(r, c, v));
+}
+
+/// Entries of H_p = M1/Δt + L + M_b over the pressure unknowns, passed to `add(row, col, value)`
+/// (both triangles).
+pub fn pressure_matrix_entries(
+    mesh: &Mesh,
+    x: &[Vec2],
+    geo: &StepGeometry,
+    dofs: &DofMap,
+    mat: &Material,
+    dt: f64,
+    mut add: impl FnMut(usize, usize, f64),
+) {
     for ((e, t), &tau) in mesh.elements.iter().zip(&geo.triangles).zip(&geo.tau) {
         for i in 0..3 {
             let ri = dofs.pressure[e[i] as usize] as usize;
             for j in 0..3 {
                 let cj = dofs.pressure[e[j] as usize] as usize;
                 let v = t.mass(i, j) / (mat.bulk_modulus * dt) + tau * t.laplacian(i, j);
-                out.add(ri, cj, v);
+                add(ri, cj, v);
             }
         }
     }
@@ -164,10 +191,68 @@ pub fn assemble_pressure_matrix(
             dofs.pressure[s.a as usize] as usize,
             dofs.pressure[s.b as usize] as usize,
         );
-        out.add(pa, pa, 2.0 * c);
-        out.add(pb, pb, 2.0 * c);
-        out.add(pa.max(pb), pa.min(pb), c);
+        add(pa, pa, 2.0 * c);
+        add(pb, pb, 2.0 * c);
+        add(pa, pb, c);
+        add(pb, pa, c);
     }
+}
+
+/// Entries of Q (Box 1), Q_ij[a] = ∫ ∂_a N_i N_j dV, passed to `add(velocity row, pressure
+/// column, value)`.
+pub fn gradient_matrix_entries(
+    mesh: &Mesh,
+    geo: &StepGeometry,
+    dofs: &DofMap,
+    mut add: impl FnMut(usize, usize, f64),
+) {
+    for (e, t) in mesh.elements.iter().zip(&geo.triangles) {
+        for i in 0..3 {
+            let ri = dofs.velocity[e[i] as usize];
+            if ri == NONE {
+                continue;
+            }
+            let g = t.gradient_moment(i);
+            for &nj in e {
+                let cj = dofs.pressure[nj as usize] as usize;
+                add(ri as usize, cj, g.x);
+                add(ri as usize + 1, cj, g.y);
+            }
+        }
+    }
+}
+
+/// The coupled matrix of one Newton iteration of the monolithic variant,
+/// ```text
+/// [ M0/Δt + K    Q   ] [Δv]   [ −r̄_m(v^k, p = 0)        ]
+/// [ Qᵀ          −H_p ] [ p ] = [ −(M1 pⁿ/Δt + Qᵀ v^k + f_p) ]
+/// ```
+/// symmetric quasi-definite (velocity unknowns first, then pressures; lower triangle).
+///
+/// With the mid-step mass balance the pressure rows are multiplied by 2 (the constraint acts on
+/// ½(ⁿv + ⁿ⁺¹v), so its derivative is ½ Qᵀ): `pressure_scale` is 2 then, 1 otherwise, and keeps the
+/// matrix symmetric.
+#[allow(clippy::too_many_arguments)]
+pub fn assemble_coupled_matrix(
+    mesh: &Mesh,
+    x: &[Vec2],
+    geo: &StepGeometry,
+    dofs: &DofMap,
+    mat: &Material,
+    dt: f64,
+    pressure_scale: f64,
+    out: &mut LowerTriplets,
+) {
+    let nv = dofs.n_velocity;
+    out.reset(nv + dofs.n_pressure);
+    velocity_matrix_entries(mesh, geo, dofs, mat, dt, 0.0, |r, c, v| out.add(r, c, v));
+    gradient_matrix_entries(mesh, geo, dofs, |r, c, v| {
+        out.add(r, nv + c, v);
+        out.add(nv + c, r, v);
+    });
+    pressure_matrix_entries(mesh, x, geo, dofs, mat, dt, |r, c, v| {
+        out.add(nv + r, nv + c, -pressure_scale * v)
+    });
 }
 
 /// The fields one Newton iteration reads.
@@ -190,6 +275,10 @@ pub struct IterationState<'a> {
     pub n_f_old: &'a [f64],
     /// Nodal particle-to-fluid force per unit volume.
     pub f_pf: &'a [Vec2],
+    /// Positions at tⁿ.
+    pub x_old: &'a [Vec2],
+    /// Evaluate ε_v of ½(vⁿ + v) on ½(xⁿ + x) (mid-step) rather than of v on xⁿ.
+    pub mid_step: bool,
 }
 
 /// Momentum residual r̄_m = M0 (v − vⁿ)/Δt + K v + Q p − f_v (Eq. 28b) over the velocity
@@ -237,7 +326,8 @@ pub fn momentum_residual(
     }
 }
 
-/// Right-hand side of Step 3 (Eq. 30a): M1 pⁿ/Δt + Qᵀ v^{k+1} + f_p, with
+/// Right-hand side of Step 3 (Eq. 30a): M1 pⁿ/Δt + Qᵀ v^{k+1} + f_p (Qᵀ v^{k+1} becomes
+/// ∫ N ε_v(½(vⁿ + v^{k+1})) on the mid-step configuration with `s.mid_step`), with
 /// f_p = ∫_Γt τ N [ρ Dv_n/Dt − (2/h_n) 2μ ∂v_n/∂n] dΓ − ∫ τ ∇N·(b + f^pf/n_f) dV
 ///       + ∫ N (1/n_f) Dn_f/Dt dV
 /// (Box 1; the f^pf term is the divergence of the full static momentum r̄_m of Eq. 20; t_n = 0
@@ -256,8 +346,13 @@ pub fn pressure_rhs(
     rhs.fill(0.0);
     for ((e, t), &tau_n) in mesh.elements.iter().zip(&geo.triangles).zip(&geo.tau) {
         let n = e.map(|i| i as usize);
-        let vel = n.map(|i| s.v[i]);
-        let div = t.divergence_integral(&vel) / 3.0;
+        let div = if s.mid_step {
+            let mid = Triangle::new(&n.map(|i| 0.5 * (s.x_old[i] + s.x[i])));
+            let vel = n.map(|i| 0.5 * (s.v_old[i] + s.v[i]));
+            mid.unwrap_or(*t).divergence_integral(&vel) / 3.0
+        } else {
+            t.divergence_integral(&n.map(|i| s.v[i])) / 3.0
+        };
         // Current configuration for the force vector f_p (Remark 5); fall back to tⁿ if the
         // element is momentarily inverted within the iteration.
         let (tc, tau) = match triangle(s.x, e) {

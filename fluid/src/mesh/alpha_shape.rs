@@ -44,17 +44,37 @@ pub fn fluid_triangles(
     let tol = 1e-9 * max_radius;
     alpha
         .into_iter()
-        .filter(|t| {
-            let fluid: Vec<usize> = t.iter().map(|&i| i as usize).filter(|&i| nodes.is_fluid(i)).collect();
-            if fluid.len() != 1 || !surface[fluid[0]] {
-                return true;
-            }
-            let f = fluid[0];
-            let walls: Vec<usize> = t.iter().map(|&i| i as usize).filter(|&i| i != f).collect();
-            let mid = 0.5 * (x[walls[0]] + x[walls[1]]);
-            (x[f] - mid).dot(&up) > tol
-        })
+        .filter(|t| wall_contact_is_wetted(nodes, &surface, t, up, tol))
         .collect()
+}
+
+/// For a triangle with one or two wall nodes whose fluid nodes are all on the free surface:
+/// does the wall part lie opposite the fluid part (a fluid node over the wall edge, or the wall
+/// node under the fluid edge)? If not, the triangle spans dry wall ahead of a front or above a
+/// free surface, and the alpha shape would "wet" it before any fluid arrives (measured: a steady
+/// volume gain at the toe of a dam break). With two wall nodes, the fluid node must also not lie
+/// below the middle of the wall edge (the wall spike above a free surface).
+fn wall_contact_is_wetted(nodes: &Nodes, surface: &[bool], t: &[u32; 3], up: Vec2, tol: f64) -> bool {
+    let x = &nodes.x;
+    let idx = t.map(|i| i as usize);
+    let fluid: Vec<usize> = idx.iter().copied().filter(|&i| nodes.is_fluid(i)).collect();
+    let walls: Vec<usize> = idx.iter().copied().filter(|&i| !nodes.is_fluid(i)).collect();
+    if walls.is_empty() || fluid.iter().any(|&f| !surface[f]) {
+        return true;
+    }
+    let projects_within = |p: Vec2, a: Vec2, b: Vec2| {
+        let e = b - a;
+        let s = (p - a).dot(&e) / e.norm_squared();
+        (-1e-6..=1.0 + 1e-6).contains(&s)
+    };
+    match (fluid.as_slice(), walls.as_slice()) {
+        ([f], [w0, w1]) => {
+            let mid = 0.5 * (x[*w0] + x[*w1]);
+            projects_within(x[*f], x[*w0], x[*w1]) && (x[*f] - mid).dot(&up) > tol
+        }
+        ([f0, f1], [w]) => projects_within(x[*w], x[*f0], x[*f1]),
+        _ => true,
+    }
 }
 
 /// Edges of exactly one element whose two nodes are not both wall nodes: the free surface.
