@@ -237,7 +237,6 @@ pub struct Ldlt {
 
 impl Ldlt {
     fn solve_in_place(&self, rhs: faer::ColMut<'_, f64>) {
-        let mut rhs = rhs;
         let req = self.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
         let mut mem = MemBuffer::new(req);
         LdltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(

@@ -1,0 +1,150 @@
+//! The fluid solver process: runs a scene's fluid to its end time, writes the output contract
+//! and reports progress to the supervising coupler on standard output, one line per step:
+//! `progress <t> <step> <dt> <iterations>`, then `done`.
+
+use crate::output::{self, IterationStats, NodeStats, PhaseSeconds, Row, Series, SolverStats, Summary, VolumeStats};
+use crate::scene::Scene;
+use anyhow::{Context, Result};
+use fluid::FluidSolver;
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+/// Runs the fluid of `scene`, writing into `out`.
+pub fn run(scene: &Scene, out: &Path, run_id: &str) -> Result<()> {
+    let started = Instant::now();
+    let cfg = scene.fluid.clone().context("the scene has no fluid")?;
+    let mut solver = FluidSolver::new(cfg, &scene.walls, scene.gravity)?;
+    let names: Vec<&str> = scene.probes.iter().map(|p| p.name()).collect();
+    let mut series = Series::create(out, &names)?;
+    let mut summary = Summary {
+        scene: scene.name().to_string(),
+        status: "running".into(),
+        error: None,
+        run_id: run_id.to_string(),
+        dimension: 2,
+        steps: 0,
+        t_end: 0.0,
+        wall_seconds: 0.0,
+        microseconds_per_step_per_node: 0.0,
+        phase_seconds: PhaseSeconds::default(),
+        newton_iterations: IterationStats::default(),
+        unconverged_steps: 0,
+        rejected_attempts: 0,
+        fluid_volume: VolumeStats::default(),
+        nodes: NodeStats { initial: solver.nodes.len(), ..Default::default() },
+        linear_solver: SolverStats::default(),
+        particle_count: 0,
+        probes: serde_json::Map::new(),
+    };
+    let v0 = solver.volume();
+    summary.fluid_volume.initial = v0;
+    let frames_dir = out.join("vtk");
+    std::fs::create_dir_all(&frames_dir).with_context(|| format!("creating {}", frames_dir.display()))?;
+    let mut frames: Vec<(f64, String)> = Vec::new();
+    let mut output_seconds = 0.0;
+    let write_frame = |solver: &FluidSolver, frames: &mut Vec<(f64, String)>| -> Result<f64> {
+        let t0 = Instant::now();
+        let file = format!("fluid_{:05}.vtu", frames.len());
+        fluid::vtk::write_frame(&frames_dir.join(&file), &solver.nodes, &solver.mesh)?;
+        frames.push((solver.t, format!("vtk/{file}")));
+        fluid::vtk::write_collection(&out.join("fluid.pvd"), frames)?;
+        Ok(t0.elapsed().as_secs_f64())
+    };
+    output_seconds += write_frame(&solver, &mut frames)?;
+
+    let t_end = scene.time.end;
+    let interval = scene.time.output_interval;
+    let mut next_frame = if interval > 0.0 { interval } else { f64::INFINITY };
+    let mut iterations: Vec<usize> = Vec::new();
+    let mut node_steps = 0.0;
+    let stdout = std::io::stdout();
+    let result: Result<()> = (|| {
+        while solver.t < t_end * (1.0 - 1e-12) {
+            let limit = (t_end - solver.t).min(next_frame - solver.t);
+            let r = solver.step(limit)?;
+            node_steps += solver.nodes.len() as f64;
+            iterations.push(r.iterations);
+            summary.steps += 1;
+            summary.unconverged_steps += usize::from(!r.converged);
+            summary.rejected_attempts += r.rejected;
+            let vs = &mut summary.fluid_volume;
+            let remesh = (r.volume_after_remesh - r.volume_before_remesh) / v0;
+            vs.max_remesh_relative_change = vs.max_remesh_relative_change.max(remesh.abs());
+            vs.remesh_relative_change_total += remesh;
+            vs.solve_relative_change_total += (r.volume - r.volume_after_remesh) / v0;
+            vs.max_relative_change = vs.max_relative_change.max(((r.volume - v0) / v0).abs());
+            let ns = &mut summary.nodes;
+            ns.inserted += r.changes.inserted;
+            ns.removed_close += r.changes.removed_close;
+            ns.removed_wall += r.changes.removed_wall;
+            ns.max_isolated = ns.max_isolated.max(r.isolated);
+
+            let t0 = Instant::now();
+            let probes: Vec<f64> = scene.probes.iter().map(|p| p.evaluate(&solver.nodes, &solver.mesh)).collect();
+            series.write(
+                &Row {
+                    t: solver.t,
+                    dt: r.dt,
+                    newton_iterations: r.iterations,
+                    fluid_volume: r.volume,
+                    fluid_kinetic_energy: solver.kinetic_energy(),
+                    particle_kinetic_energy: 0.0,
+                },
+                &probes,
+            )?;
+            output_seconds += t0.elapsed().as_secs_f64();
+            let at_end = solver.t >= t_end * (1.0 - 1e-12);
+            if solver.t >= next_frame * (1.0 - 1e-12) || (at_end && interval == 0.0) {
+                output_seconds += write_frame(&solver, &mut frames)?;
+                while next_frame <= solver.t * (1.0 + 1e-12) {
+                    next_frame += interval;
+                }
+            }
+            let mut lock = stdout.lock();
+            writeln!(lock, "progress {} {} {} {}", solver.t, summary.steps, r.dt, r.iterations)?;
+            lock.flush()?;
+        }
+        Ok(())
+    })();
+
+    // The summary is written whether the run completed or failed.
+    iterations.sort_unstable();
+    let n = iterations.len();
+    if n > 0 {
+        summary.newton_iterations = IterationStats {
+            mean: iterations.iter().sum::<usize>() as f64 / n as f64,
+            median: if n % 2 == 1 { iterations[n / 2] as f64 } else { 0.5 * (iterations[n / 2 - 1] + iterations[n / 2]) as f64 },
+            max: iterations[n - 1],
+        };
+    }
+    summary.t_end = solver.t;
+    summary.fluid_volume.r#final = solver.volume();
+    summary.nodes.r#final = solver.nodes.len();
+    summary.nodes.fluid_final = solver.nodes.fluid_count();
+    let times = solver.times;
+    summary.phase_seconds = PhaseSeconds { remesh: times.remesh, assemble: times.assemble, solve: times.solve, dem: 0.0, exchange: 0.0, output: output_seconds };
+    let (vs, ps, cs) = (&solver.velocity_solver, &solver.pressure_solver, &solver.coupled_solver);
+    summary.linear_solver = SolverStats {
+        symbolic_analyses: vs.symbolic_count + ps.symbolic_count + cs.symbolic_count,
+        symbolic_reused: vs.symbolic_reused + ps.symbolic_reused + cs.symbolic_reused,
+        lu_fallbacks: vs.lu_fallbacks + ps.lu_fallbacks + cs.lu_fallbacks,
+    };
+    for p in &scene.probes {
+        let v = p.evaluate(&solver.nodes, &solver.mesh);
+        summary.probes.insert(p.name().to_string(), serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, serde_json::Value::Number));
+    }
+    summary.wall_seconds = started.elapsed().as_secs_f64();
+    summary.microseconds_per_step_per_node = if node_steps > 0.0 { 1e6 * summary.wall_seconds / node_steps } else { 0.0 };
+    match &result {
+        Ok(()) => summary.status = "completed".into(),
+        Err(e) => {
+            summary.status = "failed".into();
+            summary.error = Some(format!("{e:#}"));
+        }
+    }
+    output::write_summary(out, &summary)?;
+    result?;
+    writeln!(stdout.lock(), "done")?;
+    Ok(())
+}

@@ -1,0 +1,182 @@
+//! The output contract (DESIGN.md): `series.csv`, `summary.json` and VTK frames with a `.pvd`.
+//!
+//! `series.csv` is flushed after every row and the `.pvd` is rewritten after every frame, so a
+//! run that dies leaves readable files behind.
+
+use crate::scene::RESERVED;
+use anyhow::{Context, Result};
+use serde::Serialize;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The time series writer.
+pub struct Series {
+    out: std::io::BufWriter<std::fs::File>,
+    path: PathBuf,
+}
+
+/// One row of `series.csv` before the probe columns.
+pub struct Row {
+    /// Time, s.
+    pub t: f64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Newton iterations of the step.
+    pub newton_iterations: usize,
+    /// Fluid volume (area per unit thickness in 2D), m².
+    pub fluid_volume: f64,
+    /// Fluid kinetic energy, J (per m in 2D).
+    pub fluid_kinetic_energy: f64,
+    /// Particle kinetic energy, J (per m in 2D).
+    pub particle_kinetic_energy: f64,
+}
+
+impl Series {
+    /// Creates `series.csv` in `dir` with the header row.
+    pub fn create(dir: &Path, probe_names: &[&str]) -> Result<Self> {
+        let path = dir.join("series.csv");
+        let file = std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+        let mut s = Self { out: std::io::BufWriter::new(file), path };
+        let header: Vec<&str> = RESERVED.iter().copied().chain(probe_names.iter().copied()).collect();
+        writeln!(s.out, "{}", header.join(",")).and_then(|_| s.out.flush()).with_context(|| format!("writing {}", s.path.display()))?;
+        Ok(s)
+    }
+
+    /// Appends one row. Floats are written with 17 significant digits (round-trip exact), so
+    /// two runs can be compared bit for bit.
+    pub fn write(&mut self, row: &Row, probes: &[f64]) -> Result<()> {
+        let mut line = format!(
+            "{:.16e},{:.16e},{},{:.16e},{:.16e},{:.16e}",
+            row.t, row.dt, row.newton_iterations, row.fluid_volume, row.fluid_kinetic_energy, row.particle_kinetic_energy
+        );
+        for p in probes {
+            line.push_str(&format!(",{p:.16e}"));
+        }
+        writeln!(self.out, "{line}")
+            .and_then(|_| self.out.flush())
+            .with_context(|| format!("writing {}", self.path.display()))
+    }
+}
+
+/// Phase times in seconds (DESIGN.md names these keys).
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct PhaseSeconds {
+    /// Node management, Delaunay, alpha shape.
+    pub remesh: f64,
+    /// Element geometry, matrix and residual assembly.
+    pub assemble: f64,
+    /// Factorizations and solves.
+    pub solve: f64,
+    /// Particle solver (0 without particles).
+    pub dem: f64,
+    /// Fluid–particle exchange (0 without particles).
+    pub exchange: f64,
+    /// Writing series, VTK and summary.
+    pub output: f64,
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Scene name.
+    pub scene: String,
+    /// `"completed"` or `"failed"`.
+    pub status: String,
+    /// The error, when failed.
+    pub error: Option<String>,
+    /// Run id (prefix of shared-memory service names).
+    pub run_id: String,
+    /// Space dimension.
+    pub dimension: u32,
+    /// Accepted time steps.
+    pub steps: usize,
+    /// End time reached, s.
+    pub t_end: f64,
+    /// Wall-clock time of the solver process, s.
+    pub wall_seconds: f64,
+    /// Wall time per step per node, µs (mean over the run).
+    pub microseconds_per_step_per_node: f64,
+    /// Time per phase.
+    pub phase_seconds: PhaseSeconds,
+    /// Newton iterations per step.
+    pub newton_iterations: IterationStats,
+    /// Steps that did not meet Eq. (32) within the iteration limit.
+    pub unconverged_steps: usize,
+    /// Step attempts rejected (wall crossing, inverted element) and redone with half the step.
+    pub rejected_attempts: usize,
+    /// Fluid volume bookkeeping.
+    pub fluid_volume: VolumeStats,
+    /// Node counts and node management.
+    pub nodes: NodeStats,
+    /// Sparse solver statistics.
+    pub linear_solver: SolverStats,
+    /// Number of particles.
+    pub particle_count: usize,
+    /// Final value of every probe.
+    pub probes: serde_json::Map<String, serde_json::Value>,
+}
+
+/// Newton iteration statistics.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct IterationStats {
+    /// Mean.
+    pub mean: f64,
+    /// Median.
+    pub median: f64,
+    /// Maximum.
+    pub max: usize,
+}
+
+/// Volume statistics (m² per unit thickness in 2D).
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct VolumeStats {
+    /// At t = 0.
+    pub initial: f64,
+    /// At the end.
+    pub r#final: f64,
+    /// Largest |V(t) − V(0)| / V(0) over the run.
+    pub max_relative_change: f64,
+    /// Largest relative volume change caused by one remesh (node management + alpha shape).
+    pub max_remesh_relative_change: f64,
+    /// Sum of the relative changes caused by remeshing.
+    pub remesh_relative_change_total: f64,
+    /// Sum of the relative changes during the solves (the discrete mass balance).
+    pub solve_relative_change_total: f64,
+}
+
+/// Node statistics.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct NodeStats {
+    /// Nodes at t = 0 (fluid and wall).
+    pub initial: usize,
+    /// Nodes at the end.
+    pub r#final: usize,
+    /// Fluid nodes at the end.
+    pub fluid_final: usize,
+    /// Nodes inserted in large triangles.
+    pub inserted: usize,
+    /// Nodes removed for being too close to another.
+    pub removed_close: usize,
+    /// Nodes removed for being too close to a wall.
+    pub removed_wall: usize,
+    /// Largest number of fluid nodes in no element at a step end.
+    pub max_isolated: usize,
+}
+
+/// Sparse solver statistics.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct SolverStats {
+    /// Symbolic analyses done.
+    pub symbolic_analyses: usize,
+    /// Symbolic analyses skipped because the pattern was unchanged.
+    pub symbolic_reused: usize,
+    /// Factorizations that fell back to LU.
+    pub lu_fallbacks: usize,
+}
+
+/// Writes `summary.json`.
+pub fn write_summary(dir: &Path, summary: &Summary) -> Result<()> {
+    let path = dir.join("summary.json");
+    let text = serde_json::to_string_pretty(summary)?;
+    std::fs::write(&path, text + "\n").with_context(|| format!("writing {}", path.display()))
+}

@@ -1,0 +1,155 @@
+//! The scene file (TOML): what to simulate. Every field is documented in `cases/README.md`.
+//!
+//! Parsing rejects unknown fields (the message names the field and the line); [`Scene::load`]
+//! then validates values, so a bad scene fails before any output is written.
+
+use anyhow::{bail, Context, Result};
+use fluid::config::{FluidConfig, WallConfig};
+use fluid::probes::FluidProbe;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// A scene.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Name, used for the default output folder `out/<name>`. Defaults to the file stem.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Space dimension; only 2 is implemented.
+    #[serde(default = "two")]
+    pub dimension: u32,
+    /// Gravity vector, m/s².
+    pub gravity: [f64; 2],
+    /// Time settings.
+    pub time: TimeConfig,
+    /// The fluid, if any.
+    #[serde(default)]
+    pub fluid: Option<FluidConfig>,
+    /// Walls (fixed or moving polylines).
+    #[serde(default)]
+    pub walls: Vec<WallConfig>,
+    /// Probes: one `series.csv` column each.
+    #[serde(default)]
+    pub probes: Vec<FluidProbe>,
+}
+
+fn two() -> u32 {
+    2
+}
+
+/// `[time]`: end time and output interval.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeConfig {
+    /// End time, s.
+    pub end: f64,
+    /// Interval between VTK frames, s (0 writes only the first and last frame).
+    #[serde(default)]
+    pub output_interval: f64,
+}
+
+impl Scene {
+    /// Reads, parses and validates a scene file.
+    pub fn load(path: &Path) -> Result<Scene> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read scene file {}", path.display()))?;
+        let mut scene: Scene = toml::from_str(&text)
+            .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.to_string().trim_end()))?;
+        if scene.name.is_none() {
+            scene.name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+        }
+        scene.validate().with_context(|| format!("invalid scene {}", path.display()))?;
+        Ok(scene)
+    }
+
+    /// The scene's name.
+    pub fn name(&self) -> &str {
+        self.name.as_deref().unwrap_or("scene")
+    }
+
+    /// Checks the values that parse but make no sense; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        if self.dimension != 2 {
+            bail!("invalid scene field `dimension`: only 2 is implemented, got {}", self.dimension);
+        }
+        if let Some(name) = &self.name {
+            if name.is_empty() || name.contains(['/', '\\']) {
+                bail!("invalid scene field `name`: {name:?} must be a non-empty file name");
+            }
+        }
+        for (k, g) in self.gravity.iter().enumerate() {
+            if !g.is_finite() {
+                bail!("invalid scene field `gravity[{k}]`: {g} is not a finite number");
+            }
+        }
+        fluid::config::positive("time.end", self.time.end)?;
+        let oi = self.time.output_interval;
+        if !(oi.is_finite() && oi >= 0.0) {
+            bail!("invalid scene field `time.output_interval`: must be a non-negative number, got {oi}");
+        }
+        let Some(fluid) = &self.fluid else {
+            bail!("invalid scene: there is no `[fluid]` table (a scene without fluid needs the particle solver, which is not built yet)");
+        };
+        fluid.validate(&self.walls)?;
+        let mut names = std::collections::HashSet::new();
+        for (i, p) in self.probes.iter().enumerate() {
+            let name = p.name();
+            if name.is_empty() || name.contains([',', '"', '\n']) {
+                bail!("invalid scene field `probes[{i}].name`: {name:?} cannot be a CSV column name");
+            }
+            if RESERVED.contains(&name) || !names.insert(name.to_string()) {
+                bail!("invalid scene field `probes[{i}].name`: column {name:?} already exists");
+            }
+        }
+        check_walls_do_not_overlap(&self.walls)?;
+        Ok(())
+    }
+}
+
+/// Two wall segments that cross, or overlap along a line, are an error (wall nodes would be
+/// seeded twice or inside each other). Segments may touch at their ends.
+fn check_walls_do_not_overlap(walls: &[WallConfig]) -> Result<()> {
+    type P = [f64; 2];
+    let segs: Vec<(usize, usize, P, P)> = walls
+        .iter()
+        .enumerate()
+        .flat_map(|(w, wall)| wall.polyline.windows(2).enumerate().map(move |(k, s)| (w, k, s[0], s[1])))
+        .collect();
+    let cross = |o: P, a: P, b: P| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    for (i, &(wi, ki, a, b)) in segs.iter().enumerate() {
+        for &(wj, kj, c, d) in &segs[i + 1..] {
+            if wi == wj && kj == ki + 1 {
+                continue; // consecutive segments of one polyline share a vertex
+            }
+            let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+            let eps = 1e-9 * len;
+            let (d1, d2, d3, d4) = (cross(a, b, c), cross(a, b, d), cross(c, d, a), cross(c, d, b));
+            let proper = d1 * d2 < 0.0 && d3 * d4 < 0.0 && d1.abs() > eps && d2.abs() > eps;
+            let collinear = d1.abs() <= eps * len && d2.abs() <= eps * len;
+            let overlap = collinear && {
+                let e = [b[0] - a[0], b[1] - a[1]];
+                let t = |p: P| ((p[0] - a[0]) * e[0] + (p[1] - a[1]) * e[1]) / (len * len);
+                let (t0, t1) = (t(c).min(t(d)), t(c).max(t(d)));
+                t1.min(1.0) - t0.max(0.0) > 1e-9
+            };
+            if proper || overlap {
+                bail!(
+                    "invalid scene field `walls`: segment {ki} of walls[{wi}] and segment {kj} of walls[{wj}] {}",
+                    if proper { "cross" } else { "overlap" }
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Columns every `series.csv` has, before the probes.
+pub const RESERVED: [&str; 6] = [
+    "t",
+    "dt",
+    "newton_iterations",
+    "fluid_volume",
+    "fluid_kinetic_energy",
+    "particle_kinetic_energy",
+];

@@ -1,0 +1,104 @@
+//! Launching and supervising the solver processes.
+//!
+//! The coupler re-executes its own binary in a worker role (`coupler worker fluid ...`), so
+//! `cargo run --release -- run SCENE` needs no other executable. The worker reports progress on
+//! its standard output; the coupler waits for each line with a timeout, so a hung worker is
+//! detected, stopped and reported, and a worker that dies is reported with the last lines of its
+//! standard error.
+
+use anyhow::{bail, Context, Result};
+use std::io::{BufRead, BufReader, Read};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::Duration;
+
+/// Progress of a worker, as it reports it.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    /// Simulation time, s.
+    pub t: f64,
+    /// Accepted steps.
+    pub step: usize,
+    /// Last time step, s.
+    pub dt: f64,
+    /// Newton iterations of the last step.
+    pub iterations: usize,
+}
+
+/// A unique id for this run: prefixes every shared resource name.
+pub fn new_run_id() -> String {
+    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos()).unwrap_or(0);
+    format!("pfem-{}-{:x}", std::process::id(), nanos & 0xffff_ffff_ffff)
+}
+
+/// Starts the fluid worker for `scene` writing into `out`, then waits for it, calling
+/// `on_progress` for each reported step. A worker silent for longer than `stall` is killed.
+pub fn run_fluid_worker(scene: &Path, out: &Path, run_id: &str, stall: Duration, mut on_progress: impl FnMut(Progress)) -> Result<()> {
+    let exe = std::env::current_exe().context("cannot locate the coupler executable")?;
+    let mut child = Command::new(exe)
+        .args(["worker", "fluid", "--run-id", run_id, "--out"])
+        .arg(out)
+        .arg("--scene")
+        .arg(scene)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .context("cannot start the fluid process")?;
+    let stdout = child.stdout.take().unwrap();
+    let mut stderr = child.stderr.take().unwrap();
+    let err_reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = stderr.read_to_string(&mut s);
+        s
+    });
+    let (tx, rx) = mpsc::channel::<String>();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stdout).lines() {
+            let Ok(line) = line else { break };
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    let mut done = false;
+    loop {
+        match rx.recv_timeout(stall) {
+            Ok(line) => {
+                if line == "done" {
+                    done = true;
+                } else if let Some(p) = parse_progress(&line) {
+                    on_progress(p);
+                }
+            }
+            Err(mpsc::RecvTimeoutError::Disconnected) => break,
+            Err(mpsc::RecvTimeoutError::Timeout) => {
+                stop(&mut child);
+                bail!("the fluid process reported nothing for {} s and was stopped", stall.as_secs_f64());
+            }
+        }
+    }
+    let status = child.wait().context("waiting for the fluid process")?;
+    let err = err_reader.join().unwrap_or_default();
+    if status.success() && done {
+        return Ok(());
+    }
+    let tail: Vec<&str> = err.lines().rev().take(8).collect::<Vec<_>>().into_iter().rev().collect();
+    bail!("the fluid process failed ({status}):\n{}", tail.join("\n"))
+}
+
+fn stop(child: &mut Child) {
+    let _ = child.kill();
+    let _ = child.wait();
+}
+
+fn parse_progress(line: &str) -> Option<Progress> {
+    let mut it = line.strip_prefix("progress ")?.split(' ');
+    Some(Progress {
+        t: it.next()?.parse().ok()?,
+        step: it.next()?.parse().ok()?,
+        dt: it.next()?.parse().ok()?,
+        iterations: it.next()?.parse().ok()?,
+    })
+}
