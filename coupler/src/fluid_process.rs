@@ -78,6 +78,7 @@ pub fn run(scene: &Scene, out: &Path, run_id: &str) -> Result<()> {
             ns.inserted += r.changes.inserted;
             ns.removed_close += r.changes.removed_close;
             ns.removed_wall += r.changes.removed_wall;
+            ns.removed_outside += r.changes.removed_outside;
             ns.max_isolated = ns.max_isolated.max(r.isolated);
 
             let t0 = Instant::now();

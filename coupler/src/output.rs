@@ -159,6 +159,8 @@ pub struct NodeStats {
     pub removed_close: usize,
     /// Nodes removed for being too close to a wall.
     pub removed_wall: usize,
+    /// Fluid nodes removed because they left the walls' bounding box.
+    pub removed_outside: usize,
     /// Largest number of fluid nodes in no element at a step end.
     pub max_isolated: usize,
 }

@@ -39,6 +39,9 @@ pub struct Nodes {
     /// Particle-to-fluid force per unit volume f^pf at the node, N/m³ (Eq. 1, Eq. 18 with the sign
     /// of Step 7). Set by the coupling.
     pub f_pf: Vec<Vec2>,
+    /// Pairs (lo, hi) of wall nodes that are neighbours along a wall polyline, sorted. Wall
+    /// nodes are seeded first and never removed, so their indices stay valid for the whole run.
+    pub wall_edges: Vec<(u32, u32)>,
 }
 
 impl Nodes {
@@ -69,8 +72,15 @@ impl Nodes {
         self.kind[i] == NodeKind::Fluid
     }
 
+    /// Are wall nodes `a` and `b` neighbours along a wall?
+    pub fn is_wall_edge(&self, a: u32, b: u32) -> bool {
+        self.wall_edges.binary_search(&(a.min(b), a.max(b))).is_ok()
+    }
+
     /// Keeps the nodes whose `keep` entry is true, in order. The one place where nodes are deleted.
+    /// Wall nodes are never deleted.
     pub fn retain(&mut self, keep: &[bool]) {
+        debug_assert!((0..self.len()).all(|i| keep[i] || self.is_fluid(i)), "wall nodes are never removed");
         fn filter<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
             let mut k = keep.iter();
             v.retain(|_| *k.next().unwrap());
@@ -157,20 +167,33 @@ pub fn seed(cfg: &FluidConfig, walls: &[WallConfig], gravity: Vec2) -> Result<No
     let mut grid = PointHash::new(h);
     for (w, wall) in walls.iter().enumerate() {
         let v = Vec2::new(wall.velocity[0], wall.velocity[1]);
+        let mut previous: Option<usize> = None;
         for seg in wall.polyline.windows(2) {
             let a = Vec2::new(seg[0][0], seg[0][1]);
             let b = Vec2::new(seg[1][0], seg[1][1]);
             let n = ((b - a).norm() / h).round().max(1.0) as usize;
             for k in 0..=n {
                 let x = a + (b - a) * (k as f64 / n as f64);
-                if grid.any_within(&nodes.x, x, 0.25 * h) {
-                    continue;
+                let existing = grid.nearest_within(&nodes.x, x, 0.25 * h);
+                let index = match existing {
+                    Some(i) => i,
+                    None => {
+                        grid.insert(x, nodes.len());
+                        nodes.push(x, v, 0.0, NodeKind::Wall(w as u16));
+                        nodes.len() - 1
+                    }
+                };
+                if let Some(p) = previous {
+                    if p != index {
+                        nodes.wall_edges.push((p.min(index) as u32, p.max(index) as u32));
+                    }
                 }
-                grid.insert(x, nodes.len());
-                nodes.push(x, v, 0.0, NodeKind::Wall(w as u16));
+                previous = Some(index);
             }
         }
     }
+    nodes.wall_edges.sort_unstable();
+    nodes.wall_edges.dedup();
     let segments = wall_segments(walls);
     let (lo, hi) = bounding_box(nodes.x.iter());
     let g = gravity.norm();

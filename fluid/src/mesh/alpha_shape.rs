@@ -9,6 +9,12 @@
 //! never come to rest and the spike would flicker in and out of the domain (a volume jump of h²/2
 //! per wall each time). Such triangles are not fluid. The same triangle under a thin layer on a
 //! floor (fluid node above the wall edge) is kept.
+//!
+//! Conversely, a triangle of three wall nodes is fluid when it shares an edge that is not a wall
+//! segment with a fluid triangle: it fills a concave corner of the container (the corner square
+//! of a tank splits into two triangles either way; without this rule which half is fluid is
+//! decided by a Delaunay tie, and the volume flickers by h²/2 from step to step). A triangle
+//! inside a wall body touches the fluid only across wall segments and stays excluded.
 
 use super::{circumradius, signed_area, SurfaceEdge};
 use crate::nodes::{Nodes, Vec2};
@@ -42,10 +48,41 @@ pub fn fluid_triangles(
         surface[s.b as usize] = true;
     }
     let tol = 1e-9 * max_radius;
-    alpha
+    let mut fluid: Vec<[u32; 3]> = alpha
         .into_iter()
         .filter(|t| wall_contact_is_wetted(nodes, &surface, t, up, tol))
-        .collect()
+        .collect();
+    fill_wall_corners(nodes, triangles, max_radius, &mut fluid);
+    fluid
+}
+
+/// Adds the all-wall Delaunay triangles that share a non-wall-segment edge with a fluid triangle.
+fn fill_wall_corners(nodes: &Nodes, triangles: &[[u32; 3]], max_radius: f64, fluid: &mut Vec<[u32; 3]>) {
+    let x = &nodes.x;
+    let key = |a: u32, b: u32| (a.min(b), a.max(b));
+    let mut fluid_edges: Vec<(u32, u32)> = fluid.iter().flat_map(|t| [key(t[0], t[1]), key(t[1], t[2]), key(t[2], t[0])]).collect();
+    fluid_edges.sort_unstable();
+    let min_area = 1e-10 * max_radius * max_radius;
+    let mut added = false;
+    for t in triangles {
+        let [a, b, c] = t.map(|i| i as usize);
+        if nodes.is_fluid(a) || nodes.is_fluid(b) || nodes.is_fluid(c) {
+            continue;
+        }
+        if signed_area(x, t) <= min_area || circumradius(x[a], x[b], x[c]) > max_radius {
+            continue;
+        }
+        let touches = [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])]
+            .iter()
+            .any(|&(p, q)| !nodes.is_wall_edge(p, q) && fluid_edges.binary_search(&key(p, q)).is_ok());
+        if touches {
+            fluid.push(*t);
+            added = true;
+        }
+    }
+    if added {
+        fluid.sort_unstable();
+    }
 }
 
 /// For a triangle with one or two wall nodes whose fluid nodes are all on the free surface:

@@ -15,6 +15,9 @@ pub struct NodeChanges {
     pub removed_wall: usize,
     /// Nodes inserted in large triangles.
     pub inserted: usize,
+    /// Fluid nodes removed because they left the region enclosed by the walls' bounding box
+    /// (enlarged by 2 h), e.g. splashes thrown over an open wall.
+    pub removed_outside: usize,
 }
 
 /// Marks fluid nodes for removal. A pair of fluid nodes closer than `remove_distance·h` loses one
@@ -33,9 +36,18 @@ pub fn removal_mask(
     let mut keep = vec![true; n];
     let r_pair = params.remove_distance * h;
     let r_wall = params.wall_distance * h;
+    if let Some((lo, hi)) = wall_box(walls, 2.0 * h) {
+        for i in 0..n {
+            let x = nodes.x[i];
+            if nodes.is_fluid(i) && (x.x < lo.x || x.y < lo.y || x.x > hi.x || x.y > hi.y) {
+                keep[i] = false;
+                changes.removed_outside += 1;
+            }
+        }
+    }
     if r_wall > 0.0 {
         for i in 0..n {
-            if nodes.is_fluid(i) && walls.iter().any(|s| s.distance(nodes.x[i]) < r_wall) {
+            if keep[i] && nodes.is_fluid(i) && walls.iter().any(|s| s.distance(nodes.x[i]) < r_wall) {
                 keep[i] = false;
                 changes.removed_wall += 1;
             }
@@ -68,6 +80,17 @@ pub fn removal_mask(
         }
     }
     keep
+}
+
+/// The bounding box of the walls enlarged by `margin`, if there are walls.
+fn wall_box(walls: &[WallSegment], margin: f64) -> Option<(Vec2, Vec2)> {
+    let first = walls.first()?;
+    let (mut lo, mut hi) = (first.a, first.a);
+    for w in walls {
+        lo = lo.inf(&w.a).inf(&w.b);
+        hi = hi.sup(&w.a).sup(&w.b);
+    }
+    Some((lo - Vec2::repeat(margin), hi + Vec2::repeat(margin)))
 }
 
 /// Inserts a node at the centroid of every fluid triangle whose circumradius exceeds

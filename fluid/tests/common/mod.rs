@@ -1,0 +1,48 @@
+//! Scenes shared by the integration tests.
+#![allow(dead_code)]
+
+use fluid::config::{FluidConfig, WallConfig};
+
+/// Water at rest, `depth` deep in a tank 1 m wide (walls up to 1.5 m), spacing h.
+pub fn tank(h: f64, depth: f64, extra: &str) -> (FluidConfig, Vec<WallConfig>) {
+    let cfg: FluidConfig = toml::from_str(&format!(
+        r#"
+density = 1000.0
+viscosity = 1e-3
+bulk_modulus = 2.2e9
+spacing = {h}
+regions = [{{ rectangle = {{ min = [0.0, 0.0], max = [1.0, {depth}] }} }}]
+{extra}
+"#
+    ))
+    .unwrap();
+    let walls = vec![WallConfig {
+        polyline: vec![[0.0, 1.5], [0.0, 0.0], [1.0, 0.0], [1.0, 1.5]],
+        velocity: [0.0, 0.0],
+    }];
+    (cfg, walls)
+}
+
+/// The dam break of cases/dam_break.toml with spacing a/n.
+pub fn dam_break(n: f64) -> (FluidConfig, Vec<WallConfig>) {
+    let a = 0.146;
+    let cfg: FluidConfig = toml::from_str(&format!(
+        r#"
+density = 1000.0
+viscosity = 1e-3
+bulk_modulus = 2.2e9
+spacing = {}
+regions = [{{ rectangle = {{ min = [0.0, 0.0], max = [{a}, {}] }} }}]
+[solver]
+dt_max = 0.002
+"#,
+        a / n,
+        2.0 * a
+    ))
+    .unwrap();
+    let walls = vec![WallConfig {
+        polyline: vec![[0.0, 3.0 * a], [0.0, 0.0], [4.0 * a, 0.0], [4.0 * a, 3.0 * a]],
+        velocity: [0.0, 0.0],
+    }];
+    (cfg, walls)
+}

@@ -1,0 +1,70 @@
+//! Hydrostatic tank (issue check 1, coarse): water 1 m deep at rest for 2 s.
+//! Bottom pressure within 1% of ρ g H (negative: compression), spurious velocity below
+//! 1e-3 √(gH), volume change below 0.1%.
+
+mod common;
+use fluid::probes::pressure_at;
+use fluid::FluidSolver;
+use nalgebra::Vector2;
+
+#[test]
+fn tank_at_rest_keeps_hydrostatic_pressure_and_volume() {
+    let (cfg, walls) = common::tank(0.05, 1.0, "[solver]\ndt_max = 0.01");
+    let mut s = FluidSolver::new(cfg, &walls, [0.0, -9.81]).unwrap();
+    let v0 = s.volume();
+    let (rho, g, depth) = (1000.0, 9.81, 1.0);
+    let mut max_speed: f64 = 0.0;
+    let mut max_dv: f64 = 0.0;
+    while s.t < 2.0 - 1e-9 {
+        let r = s.step(2.0 - s.t).unwrap();
+        assert!(r.converged);
+        let speed = (0..s.nodes.len()).filter(|&i| s.nodes.is_fluid(i)).map(|i| s.nodes.v[i].norm()).fold(0.0, f64::max);
+        max_speed = max_speed.max(speed);
+        max_dv = max_dv.max(((r.volume - v0) / v0).abs());
+    }
+    let p = pressure_at(&s.nodes, &s.mesh, Vector2::new(0.5, 0.0));
+    let expected = -rho * g * depth;
+    println!("bottom pressure {p:.3} Pa (expected {expected}), max speed {max_speed:.3e} m/s, max volume change {max_dv:.3e}");
+    assert!((p - expected).abs() < 0.01 * expected.abs());
+    assert!(max_speed < 1e-3 * (g * depth).sqrt());
+    assert!(max_dv < 1e-3);
+}
+
+#[test]
+fn uniform_particle_force_adds_to_the_hydrostatic_gradient() {
+    // f^pf enters Eq. (1) and the FIC static momentum (Eq. 20) like an extra body force: a
+    // uniform f^pf = (0, −ρ g/2) must give a bottom pressure of −1.5 ρ g H at rest.
+    let (cfg, walls) = common::tank(0.05, 1.0, "[solver]\ndt_max = 0.01");
+    let mut s = FluidSolver::new(cfg, &walls, [0.0, -9.81]).unwrap();
+    for f in s.nodes.f_pf.iter_mut() {
+        *f = Vector2::new(0.0, -0.5 * 1000.0 * 9.81);
+    }
+    while s.t < 0.5 - 1e-9 {
+        s.step(0.5 - s.t).unwrap();
+    }
+    let p = pressure_at(&s.nodes, &s.mesh, Vector2::new(0.5, 0.0));
+    let expected = -1.5 * 1000.0 * 9.81;
+    println!("bottom pressure with f_pf: {p:.2} Pa (expected {expected})");
+    assert!((p - expected).abs() < 0.01 * expected.abs());
+}
+
+#[test]
+fn falling_volume_fraction_makes_the_fluid_expand() {
+    // Mass balance (Eq. 8/24): n_f V is conserved, so lowering n_f from 1 to 0.95 over 0.5 s
+    // must raise the fluid volume by the factor 1/0.95 (within the FIC and meshing error).
+    let (cfg, walls) = common::tank(0.05, 0.5, "[solver]\ndt_max = 0.005");
+    let mut s = FluidSolver::new(cfg, &walls, [0.0, -9.81]).unwrap();
+    let v0 = s.volume();
+    let (t_ramp, nf_end) = (0.5, 0.95);
+    while s.t < 0.8 - 1e-9 {
+        let t_next = (s.t + 0.005).min(0.8);
+        let nf = 1.0 - (1.0 - nf_end) * (t_next / t_ramp).min(1.0);
+        for v in s.nodes.n_f.iter_mut() {
+            *v = nf;
+        }
+        s.step(t_next - s.t).unwrap();
+    }
+    let ratio = s.volume() / v0;
+    println!("volume ratio {ratio:.5} (expected {:.5})", 1.0 / nf_end);
+    assert!((ratio - 1.0 / nf_end).abs() < 0.005 / nf_end);
+}

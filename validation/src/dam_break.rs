@@ -1,0 +1,125 @@
+//! Dam break against Martin & Moyce (1952).
+//!
+//! Surge front: Table 2, T = t √(2g/a), Z = x_front / a. Residual column height: Table 6,
+//! H = height / (2a) against τ = t √(g/a) (the normalisation of the transcription we use; see
+//! `validation/reference/README.md`).
+//!
+//! Measures (issue 2): the front speed dZ/dT fitted over 1.2 ≤ T ≤ 2.5 against the same fit of
+//! the experiment; the RMS of Z over the experimental points in 0.5 ≤ T ≤ 3, unshifted and after
+//! the shift in T (0 ≤ s ≤ 0.5) that minimises it; the largest relative front error over the
+//! same points; the RMS of H over the experimental points of Table 6 that the run covers.
+
+use crate::{interpolate, linear_fit, read_reference, Series};
+use anyhow::Result;
+use serde::Serialize;
+use std::path::Path;
+
+/// The experiment's setup constants for the scene.
+#[derive(Debug, Clone, Copy)]
+pub struct Setup {
+    /// Column width a, m.
+    pub a: f64,
+    /// Gravity, m/s².
+    pub g: f64,
+}
+
+/// Simulated curves in the experiment's variables.
+pub struct Curves {
+    /// T = t √(2g/a).
+    pub t_front: Vec<f64>,
+    /// Z = front / a.
+    pub z: Vec<f64>,
+    /// τ = t √(g/a).
+    pub tau: Vec<f64>,
+    /// H = column height / 2a.
+    pub height: Vec<f64>,
+}
+
+impl Curves {
+    /// From a run's `series.csv` with columns `front_x` and `column_height`.
+    pub fn from_series(s: &Series, setup: Setup) -> Result<Self> {
+        let t = s.column("t")?;
+        let front = s.column("front_x")?;
+        let h = s.column("column_height")?;
+        let (a, g) = (setup.a, setup.g);
+        let mut t0 = vec![0.0];
+        t0.extend(&t);
+        let mut f0 = vec![a];
+        f0.extend(&front);
+        let mut h0 = vec![2.0 * a];
+        h0.extend(&h);
+        Ok(Curves {
+            t_front: t0.iter().map(|t| t * (2.0 * g / a).sqrt()).collect(),
+            z: f0.iter().map(|x| x / a).collect(),
+            tau: t0.iter().map(|t| t * (g / a).sqrt()).collect(),
+            height: h0.iter().map(|y| y / (2.0 * a)).collect(),
+        })
+    }
+}
+
+/// Error measures of one run.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Errors {
+    /// Fitted dZ/dT of the run over 1.2 ≤ T ≤ 2.5.
+    pub front_speed: f64,
+    /// The same fit of the experiment.
+    pub front_speed_experiment: f64,
+    /// Relative error of the front speed.
+    pub front_speed_relative_error: f64,
+    /// RMS of Z − Z_exp over the experimental points in 0.5 ≤ T ≤ 3, no shift.
+    pub rms_unshifted: f64,
+    /// The best shift s (the run is compared at T − s).
+    pub best_shift: f64,
+    /// RMS after the best shift.
+    pub rms_shifted: f64,
+    /// Largest |Z − Z_exp| / Z_exp over the same points, no shift.
+    pub max_relative_front_error: f64,
+    /// Mean (Z − Z_exp) / Z_exp: positive when the run is ahead.
+    pub mean_relative_front_error: f64,
+    /// RMS of H − H_exp over Table 6 points the run covers (τ = t √(g/a)).
+    pub rms_height: f64,
+    /// Same with τ read as t √(2g/a) (the other normalisation found in the literature).
+    pub rms_height_alt: f64,
+}
+
+/// Computes the error measures against the reference tables in `reference_dir`.
+pub fn errors(c: &Curves, reference_dir: &Path) -> Result<Errors> {
+    let front = read_reference(&reference_dir.join("martin_moyce_1952_surge_front_a2.25in_n2eq2.csv"))?;
+    let height = read_reference(&reference_dir.join("martin_moyce_1952_residual_height_a2.25in_n2eq2.csv"))?;
+    let window: Vec<(f64, f64)> = front.iter().copied().filter(|(t, _)| (0.5..=3.0).contains(t)).collect();
+    let rms = |shift: f64| -> f64 {
+        let e: Vec<f64> = window.iter().filter_map(|&(t, z)| interpolate(&c.t_front, &c.z, t - shift).map(|zs| zs - z)).collect();
+        (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt()
+    };
+    let (mut best_shift, mut best) = (0.0, rms(0.0));
+    for k in 1..=500 {
+        let s = k as f64 * 1e-3;
+        let r = rms(s);
+        if r < best {
+            best = r;
+            best_shift = s;
+        }
+    }
+    let fit_sim: Vec<(f64, f64)> = c.t_front.iter().zip(&c.z).map(|(&t, &z)| (t, z)).filter(|(t, _)| (1.2..=2.5).contains(t)).collect();
+    let fit_exp: Vec<(f64, f64)> = front.iter().copied().filter(|(t, _)| (1.2..=2.5).contains(t)).collect();
+    let (_, speed) = linear_fit(&fit_sim);
+    let (_, speed_exp) = linear_fit(&fit_exp);
+    let rel: Vec<f64> = window.iter().filter_map(|&(t, z)| interpolate(&c.t_front, &c.z, t).map(|zs| (zs - z) / z)).collect();
+    let height_rms = |scale: f64| {
+        let e: Vec<f64> = height.iter().filter_map(|&(tau, h)| interpolate(&c.tau, &c.height, tau * scale).map(|hs| hs - h)).collect();
+        (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt()
+    };
+    Ok(Errors {
+        front_speed: speed,
+        front_speed_experiment: speed_exp,
+        front_speed_relative_error: speed / speed_exp - 1.0,
+        rms_unshifted: rms(0.0),
+        best_shift,
+        rms_shifted: best,
+        max_relative_front_error: rel.iter().map(|x| x.abs()).fold(0.0, f64::max),
+        mean_relative_front_error: rel.iter().sum::<f64>() / rel.len().max(1) as f64,
+        rms_height: height_rms(1.0),
+        // τ' = t √(2g/a) = √2 τ: the table's abscissa read as τ' means τ = τ'/√2.
+        rms_height_alt: height_rms(1.0 / 2f64.sqrt()),
+    })
+}
