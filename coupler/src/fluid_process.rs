@@ -2,7 +2,9 @@
 //! and reports progress to the supervising coupler on standard output, one line per step:
 //! `progress <t> <step> <dt> <iterations>`, then `done`.
 
-use crate::output::{self, IterationStats, NodeStats, PhaseSeconds, Row, Series, SolverStats, Summary, VolumeStats};
+use crate::output::{
+    self, IterationStats, NodeStats, PhaseSeconds, Row, Series, SolverStats, Summary, VolumeStats,
+};
 use crate::scene::Scene;
 use anyhow::{Context, Result};
 use fluid::FluidSolver;
@@ -32,7 +34,10 @@ pub fn run(scene: &Scene, out: &Path, run_id: &str) -> Result<()> {
         unconverged_steps: 0,
         rejected_attempts: 0,
         fluid_volume: VolumeStats::default(),
-        nodes: NodeStats { initial: solver.nodes.len(), ..Default::default() },
+        nodes: NodeStats {
+            initial: solver.nodes.len(),
+            ..Default::default()
+        },
         linear_solver: SolverStats::default(),
         particle_count: 0,
         probes: serde_json::Map::new(),
@@ -40,7 +45,8 @@ pub fn run(scene: &Scene, out: &Path, run_id: &str) -> Result<()> {
     let v0 = solver.volume();
     summary.fluid_volume.initial = v0;
     let frames_dir = out.join("vtk");
-    std::fs::create_dir_all(&frames_dir).with_context(|| format!("creating {}", frames_dir.display()))?;
+    std::fs::create_dir_all(&frames_dir)
+        .with_context(|| format!("creating {}", frames_dir.display()))?;
     let mut frames: Vec<(f64, String)> = Vec::new();
     let mut output_seconds = 0.0;
     let write_frame = |solver: &FluidSolver, frames: &mut Vec<(f64, String)>| -> Result<f64> {
@@ -55,7 +61,11 @@ pub fn run(scene: &Scene, out: &Path, run_id: &str) -> Result<()> {
 
     let t_end = scene.time.end;
     let interval = scene.time.output_interval;
-    let mut next_frame = if interval > 0.0 { interval } else { f64::INFINITY };
+    let mut next_frame = if interval > 0.0 {
+        interval
+    } else {
+        f64::INFINITY
+    };
     let mut iterations: Vec<usize> = Vec::new();
     let mut node_steps = 0.0;
     let stdout = std::io::stdout();
@@ -82,7 +92,11 @@ pub fn run(scene: &Scene, out: &Path, run_id: &str) -> Result<()> {
             ns.max_isolated = ns.max_isolated.max(r.isolated);
 
             let t0 = Instant::now();
-            let probes: Vec<f64> = scene.probes.iter().map(|p| p.evaluate(&solver.nodes, &solver.mesh)).collect();
+            let probes: Vec<f64> = scene
+                .probes
+                .iter()
+                .map(|p| p.evaluate(&solver.nodes, &solver.mesh))
+                .collect();
             series.write(
                 &Row {
                     t: solver.t,
@@ -103,7 +117,11 @@ pub fn run(scene: &Scene, out: &Path, run_id: &str) -> Result<()> {
                 }
             }
             let mut lock = stdout.lock();
-            writeln!(lock, "progress {} {} {} {}", solver.t, summary.steps, r.dt, r.iterations)?;
+            writeln!(
+                lock,
+                "progress {} {} {} {}",
+                solver.t, summary.steps, r.dt, r.iterations
+            )?;
             lock.flush()?;
         }
         Ok(())
@@ -115,7 +133,11 @@ pub fn run(scene: &Scene, out: &Path, run_id: &str) -> Result<()> {
     if n > 0 {
         summary.newton_iterations = IterationStats {
             mean: iterations.iter().sum::<usize>() as f64 / n as f64,
-            median: if n % 2 == 1 { iterations[n / 2] as f64 } else { 0.5 * (iterations[n / 2 - 1] + iterations[n / 2]) as f64 },
+            median: if n % 2 == 1 {
+                iterations[n / 2] as f64
+            } else {
+                0.5 * (iterations[n / 2 - 1] + iterations[n / 2]) as f64
+            },
             max: iterations[n - 1],
         };
     }
@@ -124,8 +146,19 @@ pub fn run(scene: &Scene, out: &Path, run_id: &str) -> Result<()> {
     summary.nodes.r#final = solver.nodes.len();
     summary.nodes.fluid_final = solver.nodes.fluid_count();
     let times = solver.times;
-    summary.phase_seconds = PhaseSeconds { remesh: times.remesh, assemble: times.assemble, solve: times.solve, dem: 0.0, exchange: 0.0, output: output_seconds };
-    let (vs, ps, cs) = (&solver.velocity_solver, &solver.pressure_solver, &solver.coupled_solver);
+    summary.phase_seconds = PhaseSeconds {
+        remesh: times.remesh,
+        assemble: times.assemble,
+        solve: times.solve,
+        dem: 0.0,
+        exchange: 0.0,
+        output: output_seconds,
+    };
+    let (vs, ps, cs) = (
+        &solver.velocity_solver,
+        &solver.pressure_solver,
+        &solver.coupled_solver,
+    );
     summary.linear_solver = SolverStats {
         symbolic_analyses: vs.symbolic_count + ps.symbolic_count + cs.symbolic_count,
         symbolic_reused: vs.symbolic_reused + ps.symbolic_reused + cs.symbolic_reused,
@@ -133,10 +166,18 @@ pub fn run(scene: &Scene, out: &Path, run_id: &str) -> Result<()> {
     };
     for p in &scene.probes {
         let v = p.evaluate(&solver.nodes, &solver.mesh);
-        summary.probes.insert(p.name().to_string(), serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, serde_json::Value::Number));
+        summary.probes.insert(
+            p.name().to_string(),
+            serde_json::Number::from_f64(v)
+                .map_or(serde_json::Value::Null, serde_json::Value::Number),
+        );
     }
     summary.wall_seconds = started.elapsed().as_secs_f64();
-    summary.microseconds_per_step_per_node = if node_steps > 0.0 { 1e6 * summary.wall_seconds / node_steps } else { 0.0 };
+    summary.microseconds_per_step_per_node = if node_steps > 0.0 {
+        1e6 * summary.wall_seconds / node_steps
+    } else {
+        0.0
+    };
     match &result {
         Ok(()) => summary.status = "completed".into(),
         Err(e) => {

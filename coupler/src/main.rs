@@ -19,7 +19,11 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 #[derive(Parser)]
-#[command(name = "coupler", version, about = "PFEM fluid (and, later, DEM particle) co-simulation")]
+#[command(
+    name = "coupler",
+    version,
+    about = "PFEM fluid (and, later, DEM particle) co-simulation"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Cmd>,
@@ -80,11 +84,18 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         None => run(&default_scene(), None, false, 120.0),
-        Some(Cmd::Run { scene, out, quiet, stall_timeout }) => run(&scene, out, quiet, stall_timeout),
-        Some(Cmd::Check { scene }) => Scene::load(&scene).and_then(|s| check_fluid(&s)).map(|_| println!("{}: ok", scene.display())),
-        Some(Cmd::Worker { role: Role::Fluid { scene, out, run_id } }) => {
-            Scene::load(&scene).and_then(|s| fluid_process::run(&s, &out, &run_id))
-        }
+        Some(Cmd::Run {
+            scene,
+            out,
+            quiet,
+            stall_timeout,
+        }) => run(&scene, out, quiet, stall_timeout),
+        Some(Cmd::Check { scene }) => Scene::load(&scene)
+            .and_then(|s| check_fluid(&s))
+            .map(|_| println!("{}: ok", scene.display())),
+        Some(Cmd::Worker {
+            role: Role::Fluid { scene, out, run_id },
+        }) => Scene::load(&scene).and_then(|s| fluid_process::run(&s, &out, &run_id)),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
@@ -96,7 +107,8 @@ fn main() {
 /// every wall, a region covered by walls) are reported before any output exists.
 fn check_fluid(scene: &Scene) -> Result<()> {
     if let Some(cfg) = &scene.fluid {
-        fluid::FluidSolver::new(cfg.clone(), &scene.walls, scene.gravity).context("invalid scene")?;
+        fluid::FluidSolver::new(cfg.clone(), &scene.walls, scene.gravity)
+            .context("invalid scene")?;
     }
     Ok(())
 }
@@ -105,19 +117,35 @@ fn run(scene_path: &Path, out: Option<PathBuf>, quiet: bool, stall_timeout: f64)
     let scene = Scene::load(scene_path)?;
     check_fluid(&scene)?;
     let out = out.unwrap_or_else(|| Path::new("out").join(scene.name()));
-    std::fs::create_dir_all(&out).with_context(|| format!("creating output folder {}", out.display()))?;
+    std::fs::create_dir_all(&out)
+        .with_context(|| format!("creating output folder {}", out.display()))?;
     let run_id = supervise::new_run_id();
     let t_end = scene.time.end;
-    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(1000)
+    };
     bar.set_style(
-        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} t = {msg}  (eta {eta})")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:40} t = {msg}  (eta {eta})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let started = std::time::Instant::now();
-    let result = supervise::run_fluid_worker(scene_path, &out, &run_id, Duration::from_secs_f64(stall_timeout), |p| {
-        bar.set_position((1000.0 * p.t / t_end).round() as u64);
-        bar.set_message(format!("{:.4} s, step {}, dt {:.2e} s, {} iterations", p.t, p.step, p.dt, p.iterations));
-    });
+    let result = supervise::run_fluid_worker(
+        scene_path,
+        &out,
+        &run_id,
+        Duration::from_secs_f64(stall_timeout),
+        |p| {
+            bar.set_position((1000.0 * p.t / t_end).round() as u64);
+            bar.set_message(format!(
+                "{:.4} s, step {}, dt {:.2e} s, {} iterations",
+                p.t, p.step, p.dt, p.iterations
+            ));
+        },
+    );
     bar.finish_and_clear();
     result?;
     if !quiet {
@@ -127,8 +155,12 @@ fn run(scene_path: &Path, out: Option<PathBuf>, quiet: bool, stall_timeout: f64)
 }
 
 fn print_summary(out: &Path, wall: f64) {
-    let Ok(text) = std::fs::read_to_string(out.join("summary.json")) else { return };
-    let Ok(s) = serde_json::from_str::<serde_json::Value>(&text) else { return };
+    let Ok(text) = std::fs::read_to_string(out.join("summary.json")) else {
+        return;
+    };
+    let Ok(s) = serde_json::from_str::<serde_json::Value>(&text) else {
+        return;
+    };
     let vol = &s["fluid_volume"];
     println!(
         "{}: {} steps to t = {:.4} s in {:.1} s; Newton iterations mean {:.2}, max {}; volume change {:+.3}% (max {:.3}%, largest remesh jump {:.3}%)",

@@ -35,10 +35,20 @@ impl Series {
     /// Creates `series.csv` in `dir` with the header row.
     pub fn create(dir: &Path, probe_names: &[&str]) -> Result<Self> {
         let path = dir.join("series.csv");
-        let file = std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
-        let mut s = Self { out: std::io::BufWriter::new(file), path };
-        let header: Vec<&str> = RESERVED.iter().copied().chain(probe_names.iter().copied()).collect();
-        writeln!(s.out, "{}", header.join(",")).and_then(|_| s.out.flush()).with_context(|| format!("writing {}", s.path.display()))?;
+        let file =
+            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+        let mut s = Self {
+            out: std::io::BufWriter::new(file),
+            path,
+        };
+        let header: Vec<&str> = RESERVED
+            .iter()
+            .copied()
+            .chain(probe_names.iter().copied())
+            .collect();
+        writeln!(s.out, "{}", header.join(","))
+            .and_then(|_| s.out.flush())
+            .with_context(|| format!("writing {}", s.path.display()))?;
         Ok(s)
     }
 
@@ -47,7 +57,12 @@ impl Series {
     pub fn write(&mut self, row: &Row, probes: &[f64]) -> Result<()> {
         let mut line = format!(
             "{:.16e},{:.16e},{},{:.16e},{:.16e},{:.16e}",
-            row.t, row.dt, row.newton_iterations, row.fluid_volume, row.fluid_kinetic_energy, row.particle_kinetic_energy
+            row.t,
+            row.dt,
+            row.newton_iterations,
+            row.fluid_volume,
+            row.fluid_kinetic_energy,
+            row.particle_kinetic_energy
         );
         for p in probes {
             line.push_str(&format!(",{p:.16e}"));

@@ -59,7 +59,9 @@ impl Scene {
         if scene.name.is_none() {
             scene.name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
         }
-        scene.validate().with_context(|| format!("invalid scene {}", path.display()))?;
+        scene
+            .validate()
+            .with_context(|| format!("invalid scene {}", path.display()))?;
         Ok(scene)
     }
 
@@ -71,7 +73,10 @@ impl Scene {
     /// Checks the values that parse but make no sense; errors name the field.
     pub fn validate(&self) -> Result<()> {
         if self.dimension != 2 {
-            bail!("invalid scene field `dimension`: only 2 is implemented, got {}", self.dimension);
+            bail!(
+                "invalid scene field `dimension`: only 2 is implemented, got {}",
+                self.dimension
+            );
         }
         if let Some(name) = &self.name {
             if name.is_empty() || name.contains(['/', '\\']) {
@@ -96,7 +101,9 @@ impl Scene {
         for (i, p) in self.probes.iter().enumerate() {
             let name = p.name();
             if name.is_empty() || name.contains([',', '"', '\n']) {
-                bail!("invalid scene field `probes[{i}].name`: {name:?} cannot be a CSV column name");
+                bail!(
+                    "invalid scene field `probes[{i}].name`: {name:?} cannot be a CSV column name"
+                );
             }
             if RESERVED.contains(&name) || !names.insert(name.to_string()) {
                 bail!("invalid scene field `probes[{i}].name`: column {name:?} already exists");
@@ -114,7 +121,12 @@ fn check_walls_do_not_overlap(walls: &[WallConfig]) -> Result<()> {
     let segs: Vec<(usize, usize, P, P)> = walls
         .iter()
         .enumerate()
-        .flat_map(|(w, wall)| wall.polyline.windows(2).enumerate().map(move |(k, s)| (w, k, s[0], s[1])))
+        .flat_map(|(w, wall)| {
+            wall.polyline
+                .windows(2)
+                .enumerate()
+                .map(move |(k, s)| (w, k, s[0], s[1]))
+        })
         .collect();
     let cross = |o: P, a: P, b: P| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
     for (i, &(wi, ki, a, b)) in segs.iter().enumerate() {
@@ -124,7 +136,12 @@ fn check_walls_do_not_overlap(walls: &[WallConfig]) -> Result<()> {
             }
             let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
             let eps = 1e-9 * len;
-            let (d1, d2, d3, d4) = (cross(a, b, c), cross(a, b, d), cross(c, d, a), cross(c, d, b));
+            let (d1, d2, d3, d4) = (
+                cross(a, b, c),
+                cross(a, b, d),
+                cross(c, d, a),
+                cross(c, d, b),
+            );
             let proper = d1 * d2 < 0.0 && d3 * d4 < 0.0 && d1.abs() > eps && d2.abs() > eps;
             let collinear = d1.abs() <= eps * len && d2.abs() <= eps * len;
             let overlap = collinear && {

@@ -28,13 +28,22 @@ pub struct Progress {
 
 /// A unique id for this run: prefixes every shared resource name.
 pub fn new_run_id() -> String {
-    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos()).unwrap_or(0);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos())
+        .unwrap_or(0);
     format!("pfem-{}-{:x}", std::process::id(), nanos & 0xffff_ffff_ffff)
 }
 
 /// Starts the fluid worker for `scene` writing into `out`, then waits for it, calling
 /// `on_progress` for each reported step. A worker silent for longer than `stall` is killed.
-pub fn run_fluid_worker(scene: &Path, out: &Path, run_id: &str, stall: Duration, mut on_progress: impl FnMut(Progress)) -> Result<()> {
+pub fn run_fluid_worker(
+    scene: &Path,
+    out: &Path,
+    run_id: &str,
+    stall: Duration,
+    mut on_progress: impl FnMut(Progress),
+) -> Result<()> {
     let exe = std::env::current_exe().context("cannot locate the coupler executable")?;
     let mut child = Command::new(exe)
         .args(["worker", "fluid", "--run-id", run_id, "--out"])
@@ -75,7 +84,10 @@ pub fn run_fluid_worker(scene: &Path, out: &Path, run_id: &str, stall: Duration,
             Err(mpsc::RecvTimeoutError::Disconnected) => break,
             Err(mpsc::RecvTimeoutError::Timeout) => {
                 stop(&mut child);
-                bail!("the fluid process reported nothing for {} s and was stopped", stall.as_secs_f64());
+                bail!(
+                    "the fluid process reported nothing for {} s and was stopped",
+                    stall.as_secs_f64()
+                );
             }
         }
     }
@@ -84,7 +96,14 @@ pub fn run_fluid_worker(scene: &Path, out: &Path, run_id: &str, stall: Duration,
     if status.success() && done {
         return Ok(());
     }
-    let tail: Vec<&str> = err.lines().rev().take(8).collect::<Vec<_>>().into_iter().rev().collect();
+    let tail: Vec<&str> = err
+        .lines()
+        .rev()
+        .take(8)
+        .collect::<Vec<_>>()
+        .into_iter()
+        .rev()
+        .collect();
     bail!("the fluid process failed ({status}):\n{}", tail.join("\n"))
 }
 

@@ -235,7 +235,10 @@ impl FluidConfig {
                             reason: "a polygon needs at least 3 vertices".into(),
                         });
                     }
-                    finite_all(&field, &vertices.iter().flatten().copied().collect::<Vec<_>>())?;
+                    finite_all(
+                        &field,
+                        &vertices.iter().flatten().copied().collect::<Vec<_>>(),
+                    )?;
                 }
             }
         }
@@ -278,10 +281,14 @@ impl FluidConfig {
                     reason: "a wall polyline needs at least 2 vertices".into(),
                 });
             }
-            finite_all(&field, &w.polyline.iter().flatten().copied().collect::<Vec<_>>())?;
+            finite_all(
+                &field,
+                &w.polyline.iter().flatten().copied().collect::<Vec<_>>(),
+            )?;
             finite_all(&format!("walls[{i}].velocity"), &w.velocity)?;
             for (k, seg) in w.polyline.windows(2).enumerate() {
-                let len = ((seg[1][0] - seg[0][0]).powi(2) + (seg[1][1] - seg[0][1]).powi(2)).sqrt();
+                let len =
+                    ((seg[1][0] - seg[0][0]).powi(2) + (seg[1][1] - seg[0][1]).powi(2)).sqrt();
                 if len == 0.0 {
                     return Err(FluidError::InvalidField {
                         field: field.clone(),

@@ -24,7 +24,9 @@ pub enum FluidError {
         detail: String,
     },
     /// The step could not be completed even after halving the time step repeatedly.
-    #[error("time step at t = {t} s failed after {attempts} attempts (last dt = {dt} s): {reason}")]
+    #[error(
+        "time step at t = {t} s failed after {attempts} attempts (last dt = {dt} s): {reason}"
+    )]
     StepFailed {
         /// Simulation time at the start of the step.
         t: f64,

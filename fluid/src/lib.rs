@@ -14,6 +14,8 @@
 //! - [`probes`]: quantities a scene asks to record (pressure at a point, front position, ...).
 //! - [`vtk`]: ParaView output (`.vtu` per frame, `.pvd` series).
 #![warn(missing_docs)]
+// Element kernels index nodes and components as the formulas do (i, j, a, b).
+#![allow(clippy::needless_range_loop)]
 
 pub mod config;
 pub mod error;

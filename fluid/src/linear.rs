@@ -15,13 +15,13 @@
 //! the numeric factorization itself is reused by every iteration (Remark 5: the iteration
 //! matrices are evaluated on the geometry at tⁿ).
 
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
-use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
 use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, LdltRef, SymbolicCholesky, SymmetricOrdering,
 };
+use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
+use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
 use faer::{Par, Side};
 
 /// A symmetric matrix given by its lower-triangle entries (row ≥ col), duplicates summed.
@@ -60,7 +60,7 @@ pub enum Factor {
     /// Sparse LDLᵀ (quasi-definite matrices).
     Ldlt(Ldlt),
     /// Sparse LU (fallback).
-    Lu(Lu<usize, f64>),
+    Lu(Box<Lu<usize, f64>>),
     /// A 0 × 0 system.
     Empty,
 }
@@ -112,9 +112,8 @@ impl SpdSolver {
         if reuse {
             self.symbolic_reused += 1;
         } else {
-            let (pattern, argsort) =
-                SymbolicSparseColMat::try_new_from_indices(m.n, m.n, &m.index)
-                    .map_err(|e| FactorError(format!("{e:?}")))?;
+            let (pattern, argsort) = SymbolicSparseColMat::try_new_from_indices(m.n, m.n, &m.index)
+                .map_err(|e| FactorError(format!("{e:?}")))?;
             let symbolic = SymbolicLlt::try_new(pattern.as_ref(), Side::Lower)
                 .map_err(|e| FactorError(format!("{e:?}")))?;
             self.symbolic_count += 1;
@@ -143,7 +142,7 @@ impl SpdSolver {
                 let mat = SparseColMat::<usize, f64>::try_new_from_triplets(m.n, m.n, &full)
                     .map_err(|e| FactorError(format!("{e:?}")))?;
                 mat.sp_lu()
-                    .map(Factor::Lu)
+                    .map(|lu| Factor::Lu(Box::new(lu)))
                     .map_err(|e| FactorError(format!("neither Cholesky nor LU: {e:?}")))
             }
         }
@@ -206,11 +205,10 @@ impl LuSolver {
         if reuse {
             self.symbolic_reused += 1;
         } else {
-            let (pattern, argsort) =
-                SymbolicSparseColMat::try_new_from_indices(m.n, m.n, &m.index)
-                    .map_err(|e| FactorError(format!("{e:?}")))?;
-            let symbolic = SymbolicLu::try_new(pattern.as_ref())
+            let (pattern, argsort) = SymbolicSparseColMat::try_new_from_indices(m.n, m.n, &m.index)
                 .map_err(|e| FactorError(format!("{e:?}")))?;
+            let symbolic =
+                SymbolicLu::try_new(pattern.as_ref()).map_err(|e| FactorError(format!("{e:?}")))?;
             self.symbolic_count += 1;
             self.cached = Some(CachedLu {
                 index: m.index.clone(),
@@ -224,7 +222,7 @@ impl LuSolver {
         let mat = SparseColMat::new_from_argsort(c.pattern.clone(), &c.argsort, &m.value)
             .map_err(|e| FactorError(format!("{e:?}")))?;
         Lu::try_new_with_symbolic(c.symbolic.clone(), mat.as_ref())
-            .map(Factor::Lu)
+            .map(|lu| Factor::Lu(Box::new(lu)))
             .map_err(|e| FactorError(format!("{e:?}")))
     }
 }
@@ -282,9 +280,8 @@ impl LdltSolver {
         if reuse {
             self.symbolic_reused += 1;
         } else {
-            let (pattern, argsort) =
-                SymbolicSparseColMat::try_new_from_indices(m.n, m.n, &m.index)
-                    .map_err(|e| FactorError(format!("{e:?}")))?;
+            let (pattern, argsort) = SymbolicSparseColMat::try_new_from_indices(m.n, m.n, &m.index)
+                .map_err(|e| FactorError(format!("{e:?}")))?;
             let symbolic = factorize_symbolic_cholesky(
                 pattern.as_ref(),
                 Side::Lower,
@@ -305,7 +302,9 @@ impl LdltSolver {
         let mat = SparseColMat::new_from_argsort(c.pattern.clone(), &c.argsort, &m.value)
             .map_err(|e| FactorError(format!("{e:?}")))?;
         let mut values = vec![0.0; c.symbolic.len_val()];
-        let req = c.symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default());
+        let req = c
+            .symbolic
+            .factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default());
         let mut mem = MemBuffer::new(req);
         let ok = c
             .symbolic
@@ -337,7 +336,7 @@ impl LdltSolver {
         let mat = SparseColMat::<usize, f64>::try_new_from_triplets(m.n, m.n, &full)
             .map_err(|e| FactorError(format!("{e:?}")))?;
         mat.sp_lu()
-            .map(Factor::Lu)
+            .map(|lu| Factor::Lu(Box::new(lu)))
             .map_err(|e| FactorError(format!("neither LDLt nor LU: {e:?}")))
     }
 }

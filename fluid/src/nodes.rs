@@ -80,7 +80,10 @@ impl Nodes {
     /// Keeps the nodes whose `keep` entry is true, in order. The one place where nodes are deleted.
     /// Wall nodes are never deleted.
     pub fn retain(&mut self, keep: &[bool]) {
-        debug_assert!((0..self.len()).all(|i| keep[i] || self.is_fluid(i)), "wall nodes are never removed");
+        debug_assert!(
+            (0..self.len()).all(|i| keep[i] || self.is_fluid(i)),
+            "wall nodes are never removed"
+        );
         fn filter<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
             let mut k = keep.iter();
             v.retain(|_| *k.next().unwrap());
@@ -185,7 +188,9 @@ pub fn seed(cfg: &FluidConfig, walls: &[WallConfig], gravity: Vec2) -> Result<No
                 };
                 if let Some(p) = previous {
                     if p != index {
-                        nodes.wall_edges.push((p.min(index) as u32, p.max(index) as u32));
+                        nodes
+                            .wall_edges
+                            .push((p.min(index) as u32, p.max(index) as u32));
                     }
                 }
                 previous = Some(index);
@@ -197,7 +202,11 @@ pub fn seed(cfg: &FluidConfig, walls: &[WallConfig], gravity: Vec2) -> Result<No
     let segments = wall_segments(walls);
     let (lo, hi) = bounding_box(nodes.x.iter());
     let g = gravity.norm();
-    let up = if g > 0.0 { -gravity / g } else { Vec2::new(0.0, 1.0) };
+    let up = if g > 0.0 {
+        -gravity / g
+    } else {
+        Vec2::new(0.0, 1.0)
+    };
     for (r, region) in cfg.regions.iter().enumerate() {
         let (lattice, top) = region_lattice(region, h, up);
         let before = nodes.len();
@@ -218,8 +227,9 @@ pub fn seed(cfg: &FluidConfig, walls: &[WallConfig], gravity: Vec2) -> Result<No
         if nodes.len() == before {
             return Err(FluidError::InvalidField {
                 field: format!("fluid.regions[{r}]"),
-                reason: "the region holds no fluid node (it is covered by walls or by earlier regions)"
-                    .into(),
+                reason:
+                    "the region holds no fluid node (it is covered by walls or by earlier regions)"
+                        .into(),
             });
         }
         if !walls.is_empty() {
@@ -261,7 +271,10 @@ fn region_lattice(region: &Region, h: f64, up: Vec2) -> (Vec<Vec2>, f64) {
         ],
         Region::Polygon { vertices } => vertices.iter().map(|v| Vec2::new(v[0], v[1])).collect(),
     };
-    let top = verts.iter().map(|v| v.dot(&up)).fold(f64::NEG_INFINITY, f64::max);
+    let top = verts
+        .iter()
+        .map(|v| v.dot(&up))
+        .fold(f64::NEG_INFINITY, f64::max);
     let (lo, hi) = bounding_box(verts.iter());
     let nx = ((hi.x - lo.x) / h).round().max(1.0) as usize;
     let ny = ((hi.y - lo.y) / h).round().max(1.0) as usize;
@@ -315,7 +328,10 @@ impl PointHash {
     }
 
     fn key(&self, x: Vec2) -> (i64, i64) {
-        ((x.x / self.cell).floor() as i64, (x.y / self.cell).floor() as i64)
+        (
+            (x.x / self.cell).floor() as i64,
+            (x.y / self.cell).floor() as i64,
+        )
     }
 
     /// Records point `index` at position `x`.

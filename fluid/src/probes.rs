@@ -59,7 +59,9 @@ impl FluidProbe {
     /// The probe's value for the current state.
     pub fn evaluate(&self, nodes: &Nodes, mesh: &Mesh) -> f64 {
         match self {
-            FluidProbe::Pressure { point, .. } => pressure_at(nodes, mesh, Vec2::new(point[0], point[1])),
+            FluidProbe::Pressure { point, .. } => {
+                pressure_at(nodes, mesh, Vec2::new(point[0], point[1]))
+            }
             FluidProbe::FrontX { origin, .. } => {
                 let body = main_body(nodes, mesh);
                 body.iter()
@@ -110,7 +112,11 @@ fn highest_on_vertical(nodes: &Nodes, e: &[u32; 3], x: f64) -> Option<f64> {
         if x < lo.x || x > hi.x {
             continue;
         }
-        let y = if hi.x == lo.x { lo.y.max(hi.y) } else { lo.y + (x - lo.x) / (hi.x - lo.x) * (hi.y - lo.y) };
+        let y = if hi.x == lo.x {
+            lo.y.max(hi.y)
+        } else {
+            lo.y + (x - lo.x) / (hi.x - lo.x) * (hi.y - lo.y)
+        };
         best = Some(best.map_or(y, |b: f64| b.max(y)));
     }
     best
@@ -152,6 +158,8 @@ pub fn main_body(nodes: &Nodes, mesh: &Mesh) -> Vec<usize> {
         let r = find(&mut parent, e);
         area[r] += signed_area(&nodes.x, &mesh.elements[e]);
     }
-    let root = (0..ne).max_by(|&a, &b| area[a].total_cmp(&area[b]).then(b.cmp(&a))).unwrap();
+    let root = (0..ne)
+        .max_by(|&a, &b| area[a].total_cmp(&area[b]).then(b.cmp(&a)))
+        .unwrap();
     (0..ne).filter(|&e| find(&mut parent, e) == root).collect()
 }

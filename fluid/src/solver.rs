@@ -16,9 +16,9 @@
 //! fluid when the alpha shape meshes them again.
 
 use crate::config::{FluidConfig, WallConfig};
+use crate::config::{MassBalance, Scheme};
 use crate::error::FluidError;
 use crate::fic::assembly::{self, DofMap, IterationState, Material, StepGeometry, NONE};
-use crate::config::{MassBalance, Scheme};
 use crate::linear::{Factor, LdltSolver, LowerTriplets, SpdSolver};
 use crate::mesh::node_management::{self, NodeChanges};
 use crate::mesh::{signed_area, Mesh};
@@ -116,7 +116,11 @@ struct Scratch {
 
 impl FluidSolver {
     /// Seeds the cloud of a validated scene and builds the first mesh.
-    pub fn new(cfg: FluidConfig, walls: &[WallConfig], gravity: [f64; 2]) -> Result<Self, FluidError> {
+    pub fn new(
+        cfg: FluidConfig,
+        walls: &[WallConfig],
+        gravity: [f64; 2],
+    ) -> Result<Self, FluidError> {
         cfg.validate(walls)?;
         let gravity = Vec2::new(gravity[0], gravity[1]);
         let nodes = nodes::seed(&cfg, walls, gravity)?;
@@ -131,7 +135,10 @@ impl FluidSolver {
             material,
             gravity,
             walls: nodes::wall_segments(walls),
-            wall_velocity: walls.iter().map(|w| Vec2::new(w.velocity[0], w.velocity[1])).collect(),
+            wall_velocity: walls
+                .iter()
+                .map(|w| Vec2::new(w.velocity[0], w.velocity[1]))
+                .collect(),
             nodes,
             mesh,
             t: 0.0,
@@ -157,13 +164,33 @@ impl FluidSolver {
         self.save_old_state();
         let dofs = DofMap::new(&self.nodes, &self.mesh);
         let geo = StepGeometry::new(&self.nodes.x, &self.mesh, &mat, dt);
-        assembly::assemble_pressure_matrix(&self.mesh, &self.nodes.x, &geo, &dofs, &mat, dt, &mut self.scratch.hp);
-        let hp = self
-            .pressure_solver
-            .factor(&self.scratch.hp)
-            .map_err(|e| FluidError::Factorization { matrix: "H_p", t: 0.0, detail: e.0 })?;
+        assembly::assemble_pressure_matrix(
+            &self.mesh,
+            &self.nodes.x,
+            &geo,
+            &dofs,
+            &mat,
+            dt,
+            &mut self.scratch.hp,
+        );
+        let hp = self.pressure_solver.factor(&self.scratch.hp).map_err(|e| {
+            FluidError::Factorization {
+                matrix: "H_p",
+                t: 0.0,
+                detail: e.0,
+            }
+        })?;
         let mut rhs = vec![0.0; dofs.n_pressure];
-        assembly::pressure_rhs(&self.mesh, &geo, &dofs, &mat, dt, &self.iteration_state(self.gravity * mat.density, false), false, &mut rhs);
+        assembly::pressure_rhs(
+            &self.mesh,
+            &geo,
+            &dofs,
+            &mat,
+            dt,
+            &self.iteration_state(self.gravity * mat.density, false),
+            false,
+            &mut rhs,
+        );
         hp.solve_in_place(&mut rhs);
         for i in 0..self.nodes.len() {
             let d = dofs.pressure[i];
@@ -191,7 +218,9 @@ impl FluidSolver {
             .iter()
             .map(|e| {
                 let m = rho * signed_area(x, e) / 3.0;
-                e.iter().map(|&i| 0.5 * m * v[i as usize].norm_squared()).sum::<f64>()
+                e.iter()
+                    .map(|&i| 0.5 * m * v[i as usize].norm_squared())
+                    .sum::<f64>()
             })
             .sum()
     }
@@ -260,7 +289,13 @@ impl FluidSolver {
             self.nodes.retain(&keep);
         }
         self.mesh = Mesh::build(&self.nodes, h, params.alpha, up(self.gravity));
-        if node_management::insert_in_large_triangles(&mut self.nodes, &self.mesh, h, &params, &mut changes) {
+        if node_management::insert_in_large_triangles(
+            &mut self.nodes,
+            &self.mesh,
+            h,
+            &params,
+            &mut changes,
+        ) {
             self.mesh = Mesh::build(&self.nodes, h, params.alpha, up(self.gravity));
         }
         changes
@@ -290,7 +325,8 @@ impl FluidSolver {
                 if d > reach + v[i].norm() * dt {
                     continue;
                 }
-                let approach = -(v[i] - self.wall_velocity[w.wall as usize]).dot(&w.normal_towards(x[i]));
+                let approach =
+                    -(v[i] - self.wall_velocity[w.wall as usize]).dot(&w.normal_towards(x[i]));
                 if approach > 0.0 && d > 0.0 {
                     dt = dt.min(s.wall_step_fraction * d / approach);
                 }
@@ -336,8 +372,12 @@ impl FluidSolver {
         let p_floor = 1e-6 * mat.density * g * h;
         let has_v = |i: usize| dofs.velocity[i] != NONE;
         let has_p = |i: usize| dofs.pressure[i] != NONE;
-        let v_old_norm = rms((0..n).filter(|&i| has_v(i)).map(|i| self.scratch.v_old[i].norm_squared()));
-        let p_old_norm = rms((0..n).filter(|&i| has_p(i)).map(|i| self.scratch.p_old[i].powi(2)));
+        let v_old_norm = rms((0..n)
+            .filter(|&i| has_v(i))
+            .map(|i| self.scratch.v_old[i].norm_squared()));
+        let p_old_norm = rms((0..n)
+            .filter(|&i| has_p(i))
+            .map(|i| self.scratch.p_old[i].powi(2)));
 
         let mut converged = false;
         let mut k = 0;
@@ -348,8 +388,12 @@ impl FluidSolver {
 
             // Steps 1–3: velocities and pressures.
             match &factors {
-                IterationFactors::Staggered { hv, hp } => self.velocity_then_pressure(&dofs, &geo, dt, body_force, hv, hp),
-                IterationFactors::Monolithic { a } => self.velocity_and_pressure(&dofs, &geo, dt, body_force, a),
+                IterationFactors::Staggered { hv, hp } => {
+                    self.velocity_then_pressure(&dofs, &geo, dt, body_force, hv, hp)
+                }
+                IterationFactors::Monolithic { a } => {
+                    self.velocity_and_pressure(&dofs, &geo, dt, body_force, a)
+                }
             }
             // Nodes in no element fly ballistically: vⁿ + g Δt.
             for i in 0..n {
@@ -363,7 +407,8 @@ impl FluidSolver {
 
             // Step 4: ⁿ⁺¹x^{k+1} = ⁿx + ½(ⁿ⁺¹v^{k+1} + ⁿv) Δt (Eq. 31a); walls move rigidly.
             for i in 0..n {
-                self.nodes.x[i] = self.scratch.x_old[i] + (self.nodes.v[i] + self.scratch.v_old[i]) * (0.5 * dt);
+                self.nodes.x[i] =
+                    self.scratch.x_old[i] + (self.nodes.v[i] + self.scratch.v_old[i]) * (0.5 * dt);
             }
 
             // Steps 5–7: n_f and f^pf come from the coupling; a fluid-only run holds them.
@@ -372,12 +417,17 @@ impl FluidSolver {
             // physical scale, so that a fluid at rest converges (RMS norms over the unknowns).
             let (v, p) = (&self.nodes.v, &self.nodes.p);
             let (vp, pp) = (&self.scratch.v_prev, &self.scratch.p_prev);
-            let dv = rms((0..n).filter(|&i| has_v(i)).map(|i| (v[i] - vp[i]).norm_squared()));
+            let dv = rms((0..n)
+                .filter(|&i| has_v(i))
+                .map(|i| (v[i] - vp[i]).norm_squared()));
             let dp = rms((0..n).filter(|&i| has_p(i)).map(|i| (p[i] - pp[i]).powi(2)));
             let v_norm = rms((0..n).filter(|&i| has_v(i)).map(|i| v[i].norm_squared()));
             let p_norm = rms((0..n).filter(|&i| has_p(i)).map(|i| p[i].powi(2)));
             if !(dv.is_finite() && dp.is_finite()) {
-                return Err(FluidError::NonFinite { what: "velocity or pressure", t: self.t });
+                return Err(FluidError::NonFinite {
+                    what: "velocity or pressure",
+                    t: self.t,
+                });
             }
             if dv <= params.tolerance_velocity * v_old_norm.max(v_norm).max(v_floor)
                 && dp <= params.tolerance_pressure * p_old_norm.max(p_norm).max(p_floor)
@@ -391,37 +441,77 @@ impl FluidSolver {
 
     /// Assembles and factors the iteration matrices on the geometry at tⁿ (Remark 5), once per
     /// step: H_v and H_p (staggered) or the coupled matrix (monolithic).
-    fn iteration_matrices(&mut self, dofs: &DofMap, geo: &StepGeometry, dt: f64) -> Result<IterationFactors, FluidError> {
+    fn iteration_matrices(
+        &mut self,
+        dofs: &DofMap,
+        geo: &StepGeometry,
+        dt: f64,
+    ) -> Result<IterationFactors, FluidError> {
         let mat = self.material;
         let t = self.t;
         let ta = Instant::now();
         let x_old = &self.scratch.x_old;
         let factors = match self.cfg.solver.scheme {
             Scheme::Staggered => {
-                assembly::assemble_velocity_matrix(&self.mesh, geo, dofs, &mat, dt, self.cfg.solver.theta, &mut self.scratch.hv);
-                assembly::assemble_pressure_matrix(&self.mesh, x_old, geo, dofs, &mat, dt, &mut self.scratch.hp);
+                assembly::assemble_velocity_matrix(
+                    &self.mesh,
+                    geo,
+                    dofs,
+                    &mat,
+                    dt,
+                    self.cfg.solver.theta,
+                    &mut self.scratch.hv,
+                );
+                assembly::assemble_pressure_matrix(
+                    &self.mesh,
+                    x_old,
+                    geo,
+                    dofs,
+                    &mat,
+                    dt,
+                    &mut self.scratch.hp,
+                );
                 self.times.assemble += ta.elapsed().as_secs_f64();
                 let ts = Instant::now();
-                let hv = self
-                    .velocity_solver
-                    .factor(&self.scratch.hv)
-                    .map_err(|e| FluidError::Factorization { matrix: "H_v", t, detail: e.0 })?;
-                let hp = self
-                    .pressure_solver
-                    .factor(&self.scratch.hp)
-                    .map_err(|e| FluidError::Factorization { matrix: "H_p", t, detail: e.0 })?;
+                let hv = self.velocity_solver.factor(&self.scratch.hv).map_err(|e| {
+                    FluidError::Factorization {
+                        matrix: "H_v",
+                        t,
+                        detail: e.0,
+                    }
+                })?;
+                let hp = self.pressure_solver.factor(&self.scratch.hp).map_err(|e| {
+                    FluidError::Factorization {
+                        matrix: "H_p",
+                        t,
+                        detail: e.0,
+                    }
+                })?;
                 self.times.solve += ts.elapsed().as_secs_f64();
                 IterationFactors::Staggered { hv, hp }
             }
             Scheme::Monolithic => {
                 let scale = self.pressure_row_scale();
-                assembly::assemble_coupled_matrix(&self.mesh, x_old, geo, dofs, &mat, dt, scale, &mut self.scratch.coupled);
+                assembly::assemble_coupled_matrix(
+                    &self.mesh,
+                    x_old,
+                    geo,
+                    dofs,
+                    &mat,
+                    dt,
+                    scale,
+                    &mut self.scratch.coupled,
+                );
                 self.times.assemble += ta.elapsed().as_secs_f64();
                 let ts = Instant::now();
                 let a = self
                     .coupled_solver
                     .factor(&self.scratch.coupled)
-                    .map_err(|e| FluidError::Factorization { matrix: "[M0/dt+K, Q; Qt, -H_p]", t, detail: e.0 })?;
+                    .map_err(|e| FluidError::Factorization {
+                        matrix: "[M0/dt+K, Q; Qt, -H_p]",
+                        t,
+                        detail: e.0,
+                    })?;
                 self.times.solve += ts.elapsed().as_secs_f64();
                 IterationFactors::Monolithic { a }
             }
@@ -433,11 +523,27 @@ impl FluidSolver {
 
     /// Staggered Steps 1–3: H_v Δv = −r̄_m (Eq. 28a), v^{k+1} = v^k + Δv (Eq. 29a), then
     /// H_p p^{k+1} = M1 pⁿ/Δt + Qᵀ v^{k+1} + f_p (Eq. 30a).
-    fn velocity_then_pressure(&mut self, dofs: &DofMap, geo: &StepGeometry, dt: f64, body_force: Vec2, hv: &Factor, hp: &Factor) {
+    fn velocity_then_pressure(
+        &mut self,
+        dofs: &DofMap,
+        geo: &StepGeometry,
+        dt: f64,
+        body_force: Vec2,
+        hv: &Factor,
+        hp: &Factor,
+    ) {
         let mat = self.material;
         let ta = Instant::now();
         let mut r = std::mem::take(&mut self.scratch.r);
-        assembly::momentum_residual(&self.mesh, geo, dofs, &mat, dt, &self.iteration_state(body_force, false), &mut r);
+        assembly::momentum_residual(
+            &self.mesh,
+            geo,
+            dofs,
+            &mat,
+            dt,
+            &self.iteration_state(body_force, false),
+            &mut r,
+        );
         self.times.assemble += ta.elapsed().as_secs_f64();
         let ts = Instant::now();
         r.iter_mut().for_each(|x| *x = -*x);
@@ -449,7 +555,16 @@ impl FluidSolver {
         let ta = Instant::now();
         let mut rhs = std::mem::take(&mut self.scratch.rhs);
         let fs = self.cfg.solver.free_surface_terms;
-        assembly::pressure_rhs(&self.mesh, geo, dofs, &mat, dt, &self.iteration_state(body_force, false), fs, &mut rhs);
+        assembly::pressure_rhs(
+            &self.mesh,
+            geo,
+            dofs,
+            &mat,
+            dt,
+            &self.iteration_state(body_force, false),
+            fs,
+            &mut rhs,
+        );
         self.times.assemble += ta.elapsed().as_secs_f64();
         let ts = Instant::now();
         hp.solve_in_place(&mut rhs);
@@ -460,18 +575,46 @@ impl FluidSolver {
 
     /// Monolithic Steps 1–3: the velocity increments and the pressures from one coupled solve
     /// (see [`assembly::assemble_coupled_matrix`]).
-    fn velocity_and_pressure(&mut self, dofs: &DofMap, geo: &StepGeometry, dt: f64, body_force: Vec2, a: &Factor) {
+    fn velocity_and_pressure(
+        &mut self,
+        dofs: &DofMap,
+        geo: &StepGeometry,
+        dt: f64,
+        body_force: Vec2,
+        a: &Factor,
+    ) {
         let mat = self.material;
         let ta = Instant::now();
         let (nv, np) = (dofs.n_velocity, dofs.n_pressure);
         let mut r = std::mem::take(&mut self.scratch.r);
         let mut rhs = std::mem::take(&mut self.scratch.rhs);
         self.scratch.zeros.resize(self.nodes.len(), 0.0);
-        assembly::momentum_residual(&self.mesh, geo, dofs, &mat, dt, &self.iteration_state(body_force, true), &mut r);
+        assembly::momentum_residual(
+            &self.mesh,
+            geo,
+            dofs,
+            &mat,
+            dt,
+            &self.iteration_state(body_force, true),
+            &mut r,
+        );
         let fs = self.cfg.solver.free_surface_terms;
-        assembly::pressure_rhs(&self.mesh, geo, dofs, &mat, dt, &self.iteration_state(body_force, false), fs, &mut rhs);
+        assembly::pressure_rhs(
+            &self.mesh,
+            geo,
+            dofs,
+            &mat,
+            dt,
+            &self.iteration_state(body_force, false),
+            fs,
+            &mut rhs,
+        );
         let scale = self.pressure_row_scale();
-        let mut b: Vec<f64> = r.iter().map(|x| -x).chain(rhs.iter().map(|x| -scale * x)).collect();
+        let mut b: Vec<f64> = r
+            .iter()
+            .map(|x| -x)
+            .chain(rhs.iter().map(|x| -scale * x))
+            .collect();
         self.times.assemble += ta.elapsed().as_secs_f64();
         let ts = Instant::now();
         a.solve_in_place(&mut b);
@@ -514,7 +657,11 @@ impl FluidSolver {
             v_old: &self.scratch.v_old,
             p_old: &self.scratch.p_old,
             v: &self.nodes.v,
-            p: if zero_pressure { &self.scratch.zeros } else { &self.nodes.p },
+            p: if zero_pressure {
+                &self.scratch.zeros
+            } else {
+                &self.nodes.p
+            },
             x: &self.nodes.x,
             body_force,
             n_f: &self.nodes.n_f,
@@ -540,7 +687,12 @@ impl FluidSolver {
                 ));
             }
         }
-        if let Some(e) = self.mesh.elements.iter().find(|e| signed_area(x1, e) <= 0.0) {
+        if let Some(e) = self
+            .mesh
+            .elements
+            .iter()
+            .find(|e| signed_area(x1, e) <= 0.0)
+        {
             let c = (x1[e[0] as usize] + x1[e[1] as usize] + x1[e[2] as usize]) / 3.0;
             return Err(format!("element at ({:.5}, {:.5}) would invert", c.x, c.y));
         }

@@ -32,11 +32,20 @@ pub fn write_frame(path: &Path, nodes: &Nodes, mesh: &Mesh) -> Result<(), FluidE
     }
     let vector = |name: &str, f: &dyn Fn(usize) -> [f64; 2]| {
         Attribute::DataArray(
-            DataArray::vectors(name).with_data((0..n).flat_map(|i| { let v = f(i); [v[0], v[1], 0.0] }).collect::<Vec<f64>>()),
+            DataArray::vectors(name).with_data(
+                (0..n)
+                    .flat_map(|i| {
+                        let v = f(i);
+                        [v[0], v[1], 0.0]
+                    })
+                    .collect::<Vec<f64>>(),
+            ),
         )
     };
     let scalar = |name: &str, f: &dyn Fn(usize) -> f64| {
-        Attribute::DataArray(DataArray::scalars(name, 1).with_data((0..n).map(f).collect::<Vec<f64>>()))
+        Attribute::DataArray(
+            DataArray::scalars(name, 1).with_data((0..n).map(f).collect::<Vec<f64>>()),
+        )
     };
     let point = vec![
         vector("velocity", &|i| [nodes.v[i].x, nodes.v[i].y]),
@@ -46,7 +55,13 @@ pub fn write_frame(path: &Path, nodes: &Nodes, mesh: &Mesh) -> Result<(), FluidE
             NodeKind::Fluid => -1.0,
             NodeKind::Wall(w) => w as f64,
         }),
-        scalar("free_surface", &|i| if mesh.on_surface[i] { 1.0 } else { 0.0 }),
+        scalar("free_surface", &|i| {
+            if mesh.on_surface[i] {
+                1.0
+            } else {
+                0.0
+            }
+        }),
     ];
     let vtk = Vtk {
         version: Version::new((1, 0)),
@@ -56,10 +71,16 @@ pub fn write_frame(path: &Path, nodes: &Nodes, mesh: &Mesh) -> Result<(), FluidE
         data: DataSet::inline(UnstructuredGridPiece {
             points: points.into(),
             cells: Cells {
-                cell_verts: VertexNumbers::XML { connectivity, offsets },
+                cell_verts: VertexNumbers::XML {
+                    connectivity,
+                    offsets,
+                },
                 types,
             },
-            data: Attributes { point, cell: vec![] },
+            data: Attributes {
+                point,
+                cell: vec![],
+            },
         }),
     };
     vtk.export(path).map_err(|e| FluidError::Output {
@@ -74,7 +95,9 @@ pub fn write_collection(path: &Path, frames: &[(f64, String)]) -> Result<(), Flu
         "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
     );
     for (t, file) in frames {
-        s.push_str(&format!("    <DataSet timestep=\"{t:.9e}\" group=\"\" part=\"0\" file=\"{file}\"/>\n"));
+        s.push_str(&format!(
+            "    <DataSet timestep=\"{t:.9e}\" group=\"\" part=\"0\" file=\"{file}\"/>\n"
+        ));
     }
     s.push_str("  </Collection>\n</VTKFile>\n");
     std::fs::write(path, s).map_err(|e| FluidError::Output {

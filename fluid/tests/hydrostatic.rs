@@ -18,7 +18,10 @@ fn tank_at_rest_keeps_hydrostatic_pressure_and_volume() {
     while s.t < 2.0 - 1e-9 {
         let r = s.step(2.0 - s.t).unwrap();
         assert!(r.converged);
-        let speed = (0..s.nodes.len()).filter(|&i| s.nodes.is_fluid(i)).map(|i| s.nodes.v[i].norm()).fold(0.0, f64::max);
+        let speed = (0..s.nodes.len())
+            .filter(|&i| s.nodes.is_fluid(i))
+            .map(|i| s.nodes.v[i].norm())
+            .fold(0.0, f64::max);
         max_speed = max_speed.max(speed);
         max_dv = max_dv.max(((r.volume - v0) / v0).abs());
     }

@@ -84,11 +84,20 @@ pub struct Errors {
 
 /// Computes the error measures against the reference tables in `reference_dir`.
 pub fn errors(c: &Curves, reference_dir: &Path) -> Result<Errors> {
-    let front = read_reference(&reference_dir.join("martin_moyce_1952_surge_front_a2.25in_n2eq2.csv"))?;
-    let height = read_reference(&reference_dir.join("martin_moyce_1952_residual_height_a2.25in_n2eq2.csv"))?;
-    let window: Vec<(f64, f64)> = front.iter().copied().filter(|(t, _)| (0.5..=3.0).contains(t)).collect();
+    let front =
+        read_reference(&reference_dir.join("martin_moyce_1952_surge_front_a2.25in_n2eq2.csv"))?;
+    let height =
+        read_reference(&reference_dir.join("martin_moyce_1952_residual_height_a2.25in_n2eq2.csv"))?;
+    let window: Vec<(f64, f64)> = front
+        .iter()
+        .copied()
+        .filter(|(t, _)| (0.5..=3.0).contains(t))
+        .collect();
     let rms = |shift: f64| -> f64 {
-        let e: Vec<f64> = window.iter().filter_map(|&(t, z)| interpolate(&c.t_front, &c.z, t - shift).map(|zs| zs - z)).collect();
+        let e: Vec<f64> = window
+            .iter()
+            .filter_map(|&(t, z)| interpolate(&c.t_front, &c.z, t - shift).map(|zs| zs - z))
+            .collect();
         (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt()
     };
     let (mut best_shift, mut best) = (0.0, rms(0.0));
@@ -100,13 +109,29 @@ pub fn errors(c: &Curves, reference_dir: &Path) -> Result<Errors> {
             best_shift = s;
         }
     }
-    let fit_sim: Vec<(f64, f64)> = c.t_front.iter().zip(&c.z).map(|(&t, &z)| (t, z)).filter(|(t, _)| (1.2..=2.5).contains(t)).collect();
-    let fit_exp: Vec<(f64, f64)> = front.iter().copied().filter(|(t, _)| (1.2..=2.5).contains(t)).collect();
+    let fit_sim: Vec<(f64, f64)> = c
+        .t_front
+        .iter()
+        .zip(&c.z)
+        .map(|(&t, &z)| (t, z))
+        .filter(|(t, _)| (1.2..=2.5).contains(t))
+        .collect();
+    let fit_exp: Vec<(f64, f64)> = front
+        .iter()
+        .copied()
+        .filter(|(t, _)| (1.2..=2.5).contains(t))
+        .collect();
     let (_, speed) = linear_fit(&fit_sim);
     let (_, speed_exp) = linear_fit(&fit_exp);
-    let rel: Vec<f64> = window.iter().filter_map(|&(t, z)| interpolate(&c.t_front, &c.z, t).map(|zs| (zs - z) / z)).collect();
+    let rel: Vec<f64> = window
+        .iter()
+        .filter_map(|&(t, z)| interpolate(&c.t_front, &c.z, t).map(|zs| (zs - z) / z))
+        .collect();
     let height_rms = |scale: f64| {
-        let e: Vec<f64> = height.iter().filter_map(|&(tau, h)| interpolate(&c.tau, &c.height, tau * scale).map(|hs| hs - h)).collect();
+        let e: Vec<f64> = height
+            .iter()
+            .filter_map(|&(tau, h)| interpolate(&c.tau, &c.height, tau * scale).map(|hs| hs - h))
+            .collect();
         (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt()
     };
     Ok(Errors {

@@ -18,14 +18,30 @@ pub struct Series {
 impl Series {
     /// Reads a `series.csv`.
     pub fn read(path: &Path) -> Result<Series> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         let mut lines = text.lines();
-        let columns: Vec<String> = lines.next().context("empty series")?.split(',').map(str::to_string).collect();
+        let columns: Vec<String> = lines
+            .next()
+            .context("empty series")?
+            .split(',')
+            .map(str::to_string)
+            .collect();
         let mut rows = Vec::new();
         for (i, l) in lines.enumerate() {
-            let row: Vec<f64> = l.split(',').map(|v| v.parse::<f64>()).collect::<std::result::Result<_, _>>().with_context(|| format!("{}: row {}", path.display(), i + 2))?;
+            let row: Vec<f64> = l
+                .split(',')
+                .map(|v| v.parse::<f64>())
+                .collect::<std::result::Result<_, _>>()
+                .with_context(|| format!("{}: row {}", path.display(), i + 2))?;
             if row.len() != columns.len() {
-                bail!("{}: row {} has {} values for {} columns", path.display(), i + 2, row.len(), columns.len());
+                bail!(
+                    "{}: row {} has {} values for {} columns",
+                    path.display(),
+                    i + 2,
+                    row.len(),
+                    columns.len()
+                );
             }
             rows.push(row);
         }
@@ -34,18 +50,25 @@ impl Series {
 
     /// One column by name.
     pub fn column(&self, name: &str) -> Result<Vec<f64>> {
-        let k = self.columns.iter().position(|c| c == name).with_context(|| format!("no column {name:?} in series"))?;
+        let k = self
+            .columns
+            .iter()
+            .position(|c| c == name)
+            .with_context(|| format!("no column {name:?} in series"))?;
         Ok(self.rows.iter().map(|r| r[k]).collect())
     }
 }
 
 /// Reads a two-column reference table (lines starting with `#` are comments, one header line).
 pub fn read_reference(path: &Path) -> Result<Vec<(f64, f64)>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let mut out = Vec::new();
     for l in text.lines().filter(|l| !l.starts_with('#')).skip(1) {
         let mut it = l.split(',');
-        let (Some(a), Some(b)) = (it.next(), it.next()) else { continue };
+        let (Some(a), Some(b)) = (it.next(), it.next()) else {
+            continue;
+        };
         out.push((a.trim().parse()?, b.trim().parse()?));
     }
     Ok(out)
@@ -58,7 +81,11 @@ pub fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> Option<f64> {
     }
     let k = xs.partition_point(|&v| v < x).max(1).min(xs.len() - 1);
     let (x0, x1, y0, y1) = (xs[k - 1], xs[k], ys[k - 1], ys[k]);
-    Some(if x1 == x0 { y1 } else { y0 + (x - x0) / (x1 - x0) * (y1 - y0) })
+    Some(if x1 == x0 {
+        y1
+    } else {
+        y0 + (x - x0) / (x1 - x0) * (y1 - y0)
+    })
 }
 
 /// Least-squares line y = a + b x; returns (a, b).

@@ -15,11 +15,26 @@ pub struct Curve<'a> {
 }
 
 /// Draws the curves into a PNG with axis labels; `log` makes both axes logarithmic.
-pub fn lines(path: &Path, title: &str, xlabel: &str, ylabel: &str, curves: &[Curve], log: bool) -> Result<()> {
+pub fn lines(
+    path: &Path,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    curves: &[Curve],
+    log: bool,
+) -> Result<()> {
     let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
-    let all = curves.iter().flat_map(|c| c.points.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let all = curves
+        .iter()
+        .flat_map(|c| c.points.iter())
+        .filter(|p| p.0.is_finite() && p.1.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for p in all {
         x0 = x0.min(p.0);
         x1 = x1.max(p.0);
@@ -30,10 +45,20 @@ pub fn lines(path: &Path, title: &str, xlabel: &str, ylabel: &str, curves: &[Cur
     macro_rules! draw {
         ($chart:expr) => {{
             let mut chart = $chart;
-            chart.configure_mesh().x_desc(xlabel).y_desc(ylabel).draw().map_err(|e| anyhow!("{e:?}"))?;
+            chart
+                .configure_mesh()
+                .x_desc(xlabel)
+                .y_desc(ylabel)
+                .draw()
+                .map_err(|e| anyhow!("{e:?}"))?;
             for (k, c) in curves.iter().enumerate() {
                 let col = colors[k % colors.len()];
-                let pts: Vec<(f64, f64)> = c.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+                let pts: Vec<(f64, f64)> = c
+                    .points
+                    .iter()
+                    .copied()
+                    .filter(|p| p.0.is_finite() && p.1.is_finite())
+                    .collect();
                 if c.markers {
                     chart
                         .draw_series(pts.iter().map(|&p| Circle::new(p, 4, col.filled())))
@@ -45,19 +70,37 @@ pub fn lines(path: &Path, title: &str, xlabel: &str, ylabel: &str, curves: &[Cur
                         .draw_series(LineSeries::new(pts, col.stroke_width(2)))
                         .map_err(|e| anyhow!("{e:?}"))?
                         .label(c.label)
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2))
+                        });
                 }
             }
-            chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|e| anyhow!("{e:?}"))?;
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|e| anyhow!("{e:?}"))?;
         }};
     }
     let mut builder = ChartBuilder::on(&root);
-    builder.caption(title, ("sans-serif", 22)).margin(15).x_label_area_size(45).y_label_area_size(60);
+    builder
+        .caption(title, ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60);
     if log {
-        draw!(builder.build_cartesian_2d((x0 * 0.8..x1 * 1.25).log_scale(), (y0 * 0.8..y1 * 1.25).log_scale()).map_err(|e| anyhow!("{e:?}"))?);
+        draw!(builder
+            .build_cartesian_2d(
+                (x0 * 0.8..x1 * 1.25).log_scale(),
+                (y0 * 0.8..y1 * 1.25).log_scale()
+            )
+            .map_err(|e| anyhow!("{e:?}"))?);
     } else {
         let (dx, dy) = ((x1 - x0).max(1e-12) * 0.05, (y1 - y0).max(1e-12) * 0.05);
-        draw!(builder.build_cartesian_2d(x0 - dx..x1 + dx, y0 - dy..y1 + dy).map_err(|e| anyhow!("{e:?}"))?);
+        draw!(builder
+            .build_cartesian_2d(x0 - dx..x1 + dx, y0 - dy..y1 + dy)
+            .map_err(|e| anyhow!("{e:?}"))?);
     }
     root.present().map_err(|e| anyhow!("{e:?}"))?;
     Ok(())

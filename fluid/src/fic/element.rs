@@ -26,7 +26,11 @@ pub struct Simplex<const D: usize, const NN: usize> {
 impl<const D: usize, const NN: usize> Simplex<D, NN> {
     /// The simplex with vertices `x`; `None` if it is degenerate or inverted.
     pub fn new(x: &[SVector<f64, D>; NN]) -> Option<Self> {
-        debug_assert_eq!(NN, D + 1, "a linear simplex in D dimensions has D + 1 nodes");
+        debug_assert_eq!(
+            NN,
+            D + 1,
+            "a linear simplex in D dimensions has D + 1 nodes"
+        );
         let mut j = SMatrix::<f64, D, D>::zeros();
         for k in 0..D {
             j.set_column(k, &(x[k + 1] - x[0]));
@@ -184,7 +188,10 @@ mod tests {
     #[test]
     fn mass_sums_to_volume_and_laplacian_rows_sum_to_zero() {
         let t = tri();
-        let m: f64 = (0..3).flat_map(|i| (0..3).map(move |j| (i, j))).map(|(i, j)| t.mass(i, j)).sum();
+        let m: f64 = (0..3)
+            .flat_map(|i| (0..3).map(move |j| (i, j)))
+            .map(|(i, j)| t.mass(i, j))
+            .sum();
         assert!((m - t.volume).abs() < 1e-15);
         for i in 0..3 {
             let row: f64 = (0..3).map(|j| t.laplacian(i, j)).sum();
@@ -197,7 +204,8 @@ mod tests {
         // Box 1: K_ij = V B_iᵀ D B_j with D = 2μ [2/3 -1/3 0; -1/3 2/3 0; 0 0 1/2].
         let t = tri();
         let mu = 0.7;
-        let d = nalgebra::Matrix3::new(2. / 3., -1. / 3., 0., -1. / 3., 2. / 3., 0., 0., 0., 0.5) * (2.0 * mu);
+        let d = nalgebra::Matrix3::new(2. / 3., -1. / 3., 0., -1. / 3., 2. / 3., 0., 0., 0., 0.5)
+            * (2.0 * mu);
         let b = |i: usize| {
             let g = t.grad[i];
             nalgebra::Matrix3x2::new(g.x, 0.0, 0.0, g.y, g.y, g.x)

@@ -57,10 +57,18 @@ pub fn fluid_triangles(
 }
 
 /// Adds the all-wall Delaunay triangles that share a non-wall-segment edge with a fluid triangle.
-fn fill_wall_corners(nodes: &Nodes, triangles: &[[u32; 3]], max_radius: f64, fluid: &mut Vec<[u32; 3]>) {
+fn fill_wall_corners(
+    nodes: &Nodes,
+    triangles: &[[u32; 3]],
+    max_radius: f64,
+    fluid: &mut Vec<[u32; 3]>,
+) {
     let x = &nodes.x;
     let key = |a: u32, b: u32| (a.min(b), a.max(b));
-    let mut fluid_edges: Vec<(u32, u32)> = fluid.iter().flat_map(|t| [key(t[0], t[1]), key(t[1], t[2]), key(t[2], t[0])]).collect();
+    let mut fluid_edges: Vec<(u32, u32)> = fluid
+        .iter()
+        .flat_map(|t| [key(t[0], t[1]), key(t[1], t[2]), key(t[2], t[0])])
+        .collect();
     fluid_edges.sort_unstable();
     let min_area = 1e-10 * max_radius * max_radius;
     let mut added = false;
@@ -74,7 +82,9 @@ fn fill_wall_corners(nodes: &Nodes, triangles: &[[u32; 3]], max_radius: f64, flu
         }
         let touches = [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])]
             .iter()
-            .any(|&(p, q)| !nodes.is_wall_edge(p, q) && fluid_edges.binary_search(&key(p, q)).is_ok());
+            .any(|&(p, q)| {
+                !nodes.is_wall_edge(p, q) && fluid_edges.binary_search(&key(p, q)).is_ok()
+            });
         if touches {
             fluid.push(*t);
             added = true;
@@ -91,11 +101,21 @@ fn fill_wall_corners(nodes: &Nodes, triangles: &[[u32; 3]], max_radius: f64, flu
 /// free surface, and the alpha shape would "wet" it before any fluid arrives (measured: a steady
 /// volume gain at the toe of a dam break). With two wall nodes, the fluid node must also not lie
 /// below the middle of the wall edge (the wall spike above a free surface).
-fn wall_contact_is_wetted(nodes: &Nodes, surface: &[bool], t: &[u32; 3], up: Vec2, tol: f64) -> bool {
+fn wall_contact_is_wetted(
+    nodes: &Nodes,
+    surface: &[bool],
+    t: &[u32; 3],
+    up: Vec2,
+    tol: f64,
+) -> bool {
     let x = &nodes.x;
     let idx = t.map(|i| i as usize);
     let fluid: Vec<usize> = idx.iter().copied().filter(|&i| nodes.is_fluid(i)).collect();
-    let walls: Vec<usize> = idx.iter().copied().filter(|&i| !nodes.is_fluid(i)).collect();
+    let walls: Vec<usize> = idx
+        .iter()
+        .copied()
+        .filter(|&i| !nodes.is_fluid(i))
+        .collect();
     if walls.is_empty() || fluid.iter().any(|&f| !surface[f]) {
         return true;
     }

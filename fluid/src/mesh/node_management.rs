@@ -47,7 +47,8 @@ pub fn removal_mask(
     }
     if r_wall > 0.0 {
         for i in 0..n {
-            if keep[i] && nodes.is_fluid(i) && walls.iter().any(|s| s.distance(nodes.x[i]) < r_wall) {
+            if keep[i] && nodes.is_fluid(i) && walls.iter().any(|s| s.distance(nodes.x[i]) < r_wall)
+            {
                 keep[i] = false;
                 changes.removed_wall += 1;
             }

@@ -41,7 +41,12 @@ dt_max = 0.002
     ))
     .unwrap();
     let walls = vec![WallConfig {
-        polyline: vec![[0.0, 3.0 * a], [0.0, 0.0], [4.0 * a, 0.0], [4.0 * a, 3.0 * a]],
+        polyline: vec![
+            [0.0, 3.0 * a],
+            [0.0, 0.0],
+            [4.0 * a, 0.0],
+            [4.0 * a, 3.0 * a],
+        ],
         velocity: [0.0, 0.0],
     }];
     (cfg, walls)

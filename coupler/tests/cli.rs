@@ -1,0 +1,165 @@
+//! The coupler binary as a user meets it: bad scenes are refused before any output exists, a
+//! run writes the output contract, and the same scene gives the same series bit for bit.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn coupler() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_coupler"))
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("coupler-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const TANK: &str = r#"
+name = "small_tank"
+gravity = [0.0, -9.81]
+[time]
+end = 0.2
+output_interval = 0.1
+[fluid]
+density = 1000.0
+viscosity = 1.0e-3
+bulk_modulus = 2.2e9
+spacing = 0.1
+regions = [{ rectangle = { min = [0.0, 0.0], max = [1.0, 0.5] } }]
+[fluid.solver]
+dt_max = 0.02
+[[walls]]
+polyline = [[0.0, 1.0], [0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]
+[[probes]]
+name = "bottom_pressure"
+kind = "pressure"
+point = [0.5, 0.0]
+"#;
+
+/// Runs `coupler run` on scene text; returns (success, stderr, output dir).
+fn run_scene(dir: &Path, text: &str) -> (bool, String, PathBuf) {
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.join("out");
+    let o = coupler()
+        .args(["run", "--quiet", "--out"])
+        .arg(&out)
+        .arg(&scene)
+        .output()
+        .unwrap();
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+        out,
+    )
+}
+
+#[test]
+fn bad_scenes_give_one_clear_error_naming_the_field_and_write_nothing() {
+    let cases = [
+        (
+            "negative density",
+            TANK.replace("density = 1000.0", "density = -1000.0"),
+            "fluid.density",
+        ),
+        (
+            "zero spacing",
+            TANK.replace("spacing = 0.1", "spacing = 0.0"),
+            "fluid.spacing",
+        ),
+        (
+            "unknown field",
+            TANK.replace("viscosity = 1.0e-3", "viscosity = 1.0e-3\nvsicosity = 2.0"),
+            "vsicosity",
+        ),
+        (
+            "NaN",
+            TANK.replace("bulk_modulus = 2.2e9", "bulk_modulus = nan"),
+            "fluid.bulk_modulus",
+        ),
+        (
+            "fluid outside every wall",
+            TANK.replace(
+                "max = [1.0, 0.5]",
+                "max = [1.0, 0.5] } }, { rectangle = { min = [5.0, 5.0], max = [6.0, 6.0]",
+            ),
+            "fluid.regions[1]",
+        ),
+        (
+            "overlapping walls",
+            TANK.replace(
+                "[1.0, 0.0], [1.0, 1.0]]",
+                "[1.0, 0.0], [1.0, 1.0]]\n[[walls]]\npolyline = [[0.5, 0.0], [0.8, 0.0]]",
+            ),
+            "walls",
+        ),
+        ("missing file", String::new(), "cannot read scene file"),
+    ];
+    for (what, text, field) in cases {
+        let dir = temp_dir(&what.replace(' ', "_"));
+        let (ok, err, out) = if what == "missing file" {
+            let o = coupler()
+                .args(["run", "--quiet", "--out"])
+                .arg(dir.join("out"))
+                .arg(dir.join("nope.toml"))
+                .output()
+                .unwrap();
+            (
+                o.status.success(),
+                String::from_utf8_lossy(&o.stderr).into_owned(),
+                dir.join("out"),
+            )
+        } else {
+            run_scene(&dir, &text)
+        };
+        assert!(!ok, "{what}: the run should fail");
+        assert!(
+            err.contains(field),
+            "{what}: the message should name {field:?}, got: {err}"
+        );
+        assert_eq!(
+            err.matches("error:").count(),
+            1,
+            "{what}: one error expected, got: {err}"
+        );
+        assert!(!out.exists(), "{what}: no output may be written");
+    }
+}
+
+#[test]
+fn a_run_writes_the_output_contract_and_is_reproducible() {
+    let dir = temp_dir("repro");
+    let (ok, err, out) = run_scene(&dir, TANK);
+    assert!(ok, "{err}");
+    let first = std::fs::read(out.join("series.csv")).unwrap();
+    let header = String::from_utf8_lossy(&first)
+        .lines()
+        .next()
+        .unwrap()
+        .to_string();
+    assert_eq!(header, "t,dt,newton_iterations,fluid_volume,fluid_kinetic_energy,particle_kinetic_energy,bottom_pressure");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "completed");
+    assert_eq!(summary["dimension"], 2);
+    for key in ["remesh", "assemble", "solve", "dem", "exchange", "output"] {
+        assert!(
+            summary["phase_seconds"][key].is_number(),
+            "phase_seconds.{key}"
+        );
+    }
+    // ρ g H = 4905 Pa at the floor of the 0.5 m deep tank (coarse mesh, 1%).
+    let p = summary["probes"]["bottom_pressure"].as_f64().unwrap();
+    assert!((p + 4905.0).abs() < 49.0, "bottom pressure {p}");
+    assert!(out.join("fluid.pvd").exists());
+    assert!(out.join("vtk/fluid_00000.vtu").exists());
+    assert!(out.join("vtk/fluid_00002.vtu").exists());
+    let (ok, err, _) = run_scene(&dir, TANK);
+    assert!(ok, "{err}");
+    let second = std::fs::read(out.join("series.csv")).unwrap();
+    assert!(
+        first == second,
+        "two runs of the same scene must give the same series.csv"
+    );
+}

@@ -1,0 +1,80 @@
+//! The dam break at a coarse resolution (a/10, to T = 3): Newton iterations, mass and the front
+//! against Martin & Moyce. The full-resolution comparison is `validation/README.md`'s command;
+//! the bounds here are the issue's where a/10 meets them and are stated where it does not.
+
+use fluid::config::{FluidConfig, WallConfig};
+use fluid::probes::FluidProbe;
+use fluid::FluidSolver;
+use validation::dam_break::{errors, Curves, Setup};
+use validation::{workspace_root, Series};
+
+#[test]
+fn coarse_dam_break_front_mass_and_iterations() {
+    let a = 0.146;
+    let n = 10.0;
+    let cfg: FluidConfig = toml::from_str(&format!(
+        "density = 1000.0\nviscosity = 1e-3\nbulk_modulus = 2.2e9\nspacing = {}\nregions = [{{ rectangle = {{ min = [0.0, 0.0], max = [{a}, {}] }} }}]\n[solver]\ndt_max = 0.002\n",
+        a / n,
+        2.0 * a
+    ))
+    .unwrap();
+    let walls = vec![WallConfig {
+        polyline: vec![
+            [0.0, 3.0 * a],
+            [0.0, 0.0],
+            [4.0 * a, 0.0],
+            [4.0 * a, 3.0 * a],
+        ],
+        velocity: [0.0, 0.0],
+    }];
+    let mut s = FluidSolver::new(cfg, &walls, [0.0, -9.81]).unwrap();
+    let front = FluidProbe::FrontX {
+        name: "front_x".into(),
+        origin: 0.0,
+    };
+    let height = FluidProbe::SurfaceHeight {
+        name: "column_height".into(),
+        x: 0.5 * a / n,
+        origin: 0.0,
+    };
+    let t_end = 3.0 / (2.0 * 9.81 / a).sqrt();
+    let v0 = s.volume();
+    let mut rows = Vec::new();
+    let mut its = Vec::new();
+    let mut max_dv: f64 = 0.0;
+    while s.t < t_end - 1e-12 {
+        let r = s.step(t_end - s.t).unwrap();
+        its.push(r.iterations);
+        max_dv = max_dv.max(((r.volume - v0) / v0).abs());
+        rows.push(vec![
+            s.t,
+            front.evaluate(&s.nodes, &s.mesh),
+            height.evaluate(&s.nodes, &s.mesh),
+        ]);
+    }
+    its.sort_unstable();
+    let median = its[its.len() / 2];
+    let series = Series {
+        columns: vec!["t".into(), "front_x".into(), "column_height".into()],
+        rows,
+    };
+    let curves = Curves::from_series(&series, Setup { a, g: 9.81 }).unwrap();
+    let e = errors(&curves, &workspace_root().join("validation/reference")).unwrap();
+    println!("a/10: median iterations {median}, max volume change {max_dv:.4}, {e:#?}");
+    // Issue: median ≤ 4 Newton iterations.
+    assert!(median <= 4);
+    // The issue's figures are for the default resolution (a/40); at a/10 the front runs ahead
+    // of the experiment by up to about 20% and the alpha shape gains volume at the front (see
+    // validation/README.md): bounds stated for this resolution.
+    assert!(
+        e.mean_relative_front_error > 0.0,
+        "a release at once runs ahead of the experiment"
+    );
+    assert!(e.max_relative_front_error < 0.25);
+    assert!(e.rms_shifted < 0.15 && e.best_shift < 0.4);
+    // Mass: the issue asks < 1% at the default resolution, which is NOT met yet (about +2% by
+    // T = 3 at a/40; the alpha shape wets the floor under the advancing front, an O(h) gain, see
+    // validation/README.md). This bound only guards the a/10 figure measured when it was written
+    // (4.2%) against getting worse.
+    assert!(max_dv < 0.05);
+}
