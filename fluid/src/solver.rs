@@ -14,6 +14,30 @@
 //!
 //! Nodes in no fluid element (drops, splashes) fly ballistically under gravity and rejoin the
 //! fluid when the alpha shape meshes them again.
+//!
+//! ## Two departures from the paper's literal text (both selectable, both measured)
+//!
+//! *Monolithic iteration (default `scheme = "monolithic"`).* The paper's Step 1 solves
+//! H_v Δv = −r̄_m with the bulk tangent K_v standing in for the pressure response, then Step 3
+//! updates the pressure from the FIC mass balance. With the physical bulk modulus of water the FIC
+//! term L dominates M1/Δt by about 10⁵, so the true pressure response to a velocity change is
+//! Q H_p⁻¹ Qᵀ ≈ (1/τ) × (a projection), a mass-like operator of size 2ρ/Δt, while K_v grows like
+//! θκΔt k² with the wave number k. A mode analysis of the staggered iteration gives an error
+//! factor (X − 2)/(1 + X) with X = θκΔt² k²/ρ: no θ makes it small for all k (low modes diverge
+//! when θ is small, high modes stall when θ is large). Measured on the dam break at a/20: θ = 1,
+//! 0.1, 0.01: median 17–20 iterations (unconverged), 30–45% volume loss; θ ≤ 1e-3 diverges. The
+//! monolithic variant solves the same equations (27a) and (27b) as one symmetric quasi-definite
+//! system per iteration, the matrix again evaluated on the geometry at tⁿ and factored once per
+//! step; it needs 2–4 iterations (the remaining nonlinearity is the geometry of f_v and f_p).
+//!
+//! *Mid-step mass balance (default `mass_balance = "mid_step"`).* Remark 5 evaluates ε_v of ⁿ⁺¹v
+//! on the configuration at tⁿ, but Eq. (31a) moves the nodes with ½(ⁿv + ⁿ⁺¹v). A linear
+//! triangle's area after a displacement d changes by ∫ ∇·d + det(∇d) A, so the scheme changes
+//! the fluid area by about Δt² det(∇v̄) A per step even when the mass balance holds: measured
+//! 0.98% lost by T = 1 and 3.4% by T = 2.5 on the dam break at a/20. Evaluating ε_v of
+//! ½(ⁿv + ⁿ⁺¹v) on the mid-step configuration makes the area change exactly what the mass balance
+//! prescribes (the area is quadratic in the positions, so the midpoint rule is exact): the loss in
+//! the solves dropped to 0.06% by T = 1 and 0.18% by T = 2.8.
 
 use crate::config::{FluidConfig, WallConfig};
 use crate::config::{MassBalance, Scheme};

@@ -1,0 +1,147 @@
+//! Work-precision benchmark of the dam break: wall time against front error and volume error over
+//! a sweep of resolutions and time-step factors, with the phase times of every run, and the
+//! observed convergence order of the front position at T = 2.
+//!
+//! Usage (the coupler must be built first):
+//! `cargo build --release && cargo run --release -p validation --bin work_precision -- \
+//!     [--resolutions 20,40,80] [--cfl 1,0.5] [--t-end 0.4] [--out out/work_precision]`
+//! Writes `work_precision.csv`, `work_precision_front.png` and `work_precision_volume.png`.
+
+use anyhow::{bail, Context, Result};
+use clap::Parser;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use validation::dam_break::{errors, Curves, Setup};
+use validation::plot::{lines, Curve};
+use validation::{interpolate, workspace_root, Series};
+
+#[derive(Parser)]
+struct Args {
+    /// Resolutions n (spacing a/n).
+    #[arg(long, value_delimiter = ',', default_values_t = [20.0, 40.0, 80.0])]
+    resolutions: Vec<f64>,
+    /// Time-step factors (`fluid.solver.cfl`).
+    #[arg(long, value_delimiter = ',', default_values_t = [1.0, 0.5])]
+    cfl: Vec<f64>,
+    /// End time, s.
+    #[arg(long, default_value_t = 0.4)]
+    t_end: f64,
+    /// Output folder.
+    #[arg(long, default_value = "out/work_precision")]
+    out: PathBuf,
+}
+
+struct RunResult {
+    n: f64,
+    cfl: f64,
+    summary: serde_json::Value,
+    errors: validation::dam_break::Errors,
+    z_at_t2: f64,
+}
+
+fn main() -> Result<()> {
+    let args = Args::parse();
+    let a = 0.146;
+    let root = workspace_root();
+    let coupler = std::env::current_exe()?.with_file_name("coupler");
+    if !coupler.exists() {
+        bail!("{} not found: run `cargo build --release` first", coupler.display());
+    }
+    std::fs::create_dir_all(&args.out)?;
+    let base: toml::Table = toml::from_str(&std::fs::read_to_string(root.join("cases/dam_break.toml"))?)?;
+    let mut results = Vec::new();
+    for &n in &args.resolutions {
+        for &cfl in &args.cfl {
+            let name = format!("dam_break_n{n}_cfl{cfl}");
+            let dir = args.out.join(&name);
+            let scene = scene_for(&base, &name, a / n, cfl, args.t_end)?;
+            let scene_path = args.out.join(format!("{name}.toml"));
+            std::fs::write(&scene_path, toml::to_string(&scene)?)?;
+            eprintln!("running {name} ...");
+            let status = Command::new(&coupler).args(["run", "--quiet", "--out"]).arg(&dir).arg(&scene_path).status()?;
+            if !status.success() {
+                eprintln!("{name} failed ({status}); skipped");
+                continue;
+            }
+            results.push(evaluate(&dir, n, cfl, a, &root)?);
+        }
+    }
+    write_csv(&args.out.join("work_precision.csv"), &results)?;
+    plot(&args.out, &results)?;
+    report_order(&results);
+    Ok(())
+}
+
+fn scene_for(base: &toml::Table, name: &str, h: f64, cfl: f64, t_end: f64) -> Result<toml::Table> {
+    let mut s = base.clone();
+    s.insert("name".into(), name.into());
+    let time = s.get_mut("time").and_then(|t| t.as_table_mut()).context("[time]")?;
+    time.insert("end".into(), t_end.into());
+    time.insert("output_interval".into(), (t_end / 4.0).into());
+    let fluid = s.get_mut("fluid").and_then(|t| t.as_table_mut()).context("[fluid]")?;
+    fluid.insert("spacing".into(), h.into());
+    let solver = fluid.entry("solver").or_insert(toml::Value::Table(Default::default())).as_table_mut().context("[fluid.solver]")?;
+    solver.insert("cfl".into(), cfl.into());
+    for p in s.get_mut("probes").and_then(|p| p.as_array_mut()).context("[[probes]]")? {
+        if let Some(t) = p.as_table_mut() {
+            if t.get("kind").and_then(|k| k.as_str()) == Some("surface_height") {
+                t.insert("x".into(), (0.5 * h).into());
+            }
+        }
+    }
+    Ok(s)
+}
+
+fn evaluate(dir: &Path, n: f64, cfl: f64, a: f64, root: &Path) -> Result<RunResult> {
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json"))?)?;
+    let series = Series::read(&dir.join("series.csv"))?;
+    let curves = Curves::from_series(&series, Setup { a, g: 9.81 })?;
+    let errors = errors(&curves, &root.join("validation/reference"))?;
+    let z_at_t2 = interpolate(&curves.t_front, &curves.z, 2.0).unwrap_or(f64::NAN);
+    Ok(RunResult { n, cfl, summary, errors, z_at_t2 })
+}
+
+fn write_csv(path: &Path, results: &[RunResult]) -> Result<()> {
+    let mut s = String::from("n,cfl,steps,wall_seconds,us_per_step_per_node,remesh_s,assemble_s,solve_s,output_s,newton_mean,front_rms_unshifted,front_rms_shifted,best_shift,front_max_rel_error,front_speed_rel_error,volume_max_rel_change,volume_max_remesh_jump,z_at_T2\n");
+    for r in results {
+        let su = &r.summary;
+        let ph = &su["phase_seconds"];
+        let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+        s.push_str(&format!(
+            "{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.4},{:.4},{:.3},{:.4},{:.4},{:.5},{:.5},{:.4}\n",
+            r.n, r.cfl, su["steps"], f(&su["wall_seconds"]), f(&su["microseconds_per_step_per_node"]),
+            f(&ph["remesh"]), f(&ph["assemble"]), f(&ph["solve"]), f(&ph["output"]), f(&su["newton_iterations"]["mean"]),
+            r.errors.rms_unshifted, r.errors.rms_shifted, r.errors.best_shift, r.errors.max_relative_front_error,
+            r.errors.front_speed_relative_error, f(&su["fluid_volume"]["max_relative_change"]),
+            f(&su["fluid_volume"]["max_remesh_relative_change"]), r.z_at_t2
+        ));
+    }
+    std::fs::write(path, &s)?;
+    print!("{s}");
+    Ok(())
+}
+
+fn plot(out: &Path, results: &[RunResult]) -> Result<()> {
+    let mut cfls: Vec<f64> = results.iter().map(|r| r.cfl).collect();
+    cfls.dedup();
+    let labels: Vec<String> = cfls.iter().map(|c| format!("cfl {c}")).collect();
+    let wall = |r: &RunResult| r.summary["wall_seconds"].as_f64().unwrap_or(f64::NAN);
+    let curves = |f: &dyn Fn(&RunResult) -> f64| -> Vec<Curve> {
+        cfls.iter().zip(&labels).map(|(c, l)| Curve { label: l, points: results.iter().filter(|r| r.cfl == *c).map(|r| (wall(r), f(r))).collect(), markers: false }).collect()
+    };
+    lines(&out.join("work_precision_front.png"), "Dam break: wall time vs front error (shift-corrected RMS of Z)", "wall time (s)", "RMS of Z after best shift", &curves(&|r| r.errors.rms_shifted), true)?;
+    lines(&out.join("work_precision_volume.png"), "Dam break: wall time vs volume error", "wall time (s)", "max |V - V0| / V0", &curves(&|r| r.summary["fluid_volume"]["max_relative_change"].as_f64().unwrap_or(f64::NAN)), true)?;
+    Ok(())
+}
+
+/// Observed order of Z(T = 2) from successive halvings: p = log2(|Z_h − Z_h/2| / |Z_h/2 − Z_h/4|).
+fn report_order(results: &[RunResult]) {
+    let Some(cfl) = results.first().map(|r| r.cfl) else { return };
+    let mut z: Vec<(f64, f64)> = results.iter().filter(|r| r.cfl == cfl).map(|r| (r.n, r.z_at_t2)).collect();
+    z.sort_by(|a, b| a.0.total_cmp(&b.0));
+    println!("front Z at T = 2 (cfl {cfl}): {z:?}");
+    for w in z.windows(3) {
+        let (d1, d2) = ((w[1].1 - w[0].1).abs(), (w[2].1 - w[1].1).abs());
+        println!("observed order from n = {}, {}, {}: {:.2}", w[0].0, w[1].0, w[2].0, (d1 / d2).log2());
+    }
+}
