@@ -45,10 +45,14 @@ fn main() -> Result<()> {
     let root = workspace_root();
     let coupler = std::env::current_exe()?.with_file_name("coupler");
     if !coupler.exists() {
-        bail!("{} not found: run `cargo build --release` first", coupler.display());
+        bail!(
+            "{} not found: run `cargo build --release` first",
+            coupler.display()
+        );
     }
     std::fs::create_dir_all(&args.out)?;
-    let base: toml::Table = toml::from_str(&std::fs::read_to_string(root.join("cases/dam_break.toml"))?)?;
+    let base: toml::Table =
+        toml::from_str(&std::fs::read_to_string(root.join("cases/dam_break.toml"))?)?;
     let mut results = Vec::new();
     for &n in &args.resolutions {
         for &cfl in &args.cfl {
@@ -58,7 +62,11 @@ fn main() -> Result<()> {
             let scene_path = args.out.join(format!("{name}.toml"));
             std::fs::write(&scene_path, toml::to_string(&scene)?)?;
             eprintln!("running {name} ...");
-            let status = Command::new(&coupler).args(["run", "--quiet", "--out"]).arg(&dir).arg(&scene_path).status()?;
+            let status = Command::new(&coupler)
+                .args(["run", "--quiet", "--out"])
+                .arg(&dir)
+                .arg(&scene_path)
+                .status()?;
             if !status.success() {
                 eprintln!("{name} failed ({status}); skipped");
                 continue;
@@ -75,14 +83,28 @@ fn main() -> Result<()> {
 fn scene_for(base: &toml::Table, name: &str, h: f64, cfl: f64, t_end: f64) -> Result<toml::Table> {
     let mut s = base.clone();
     s.insert("name".into(), name.into());
-    let time = s.get_mut("time").and_then(|t| t.as_table_mut()).context("[time]")?;
+    let time = s
+        .get_mut("time")
+        .and_then(|t| t.as_table_mut())
+        .context("[time]")?;
     time.insert("end".into(), t_end.into());
     time.insert("output_interval".into(), (t_end / 4.0).into());
-    let fluid = s.get_mut("fluid").and_then(|t| t.as_table_mut()).context("[fluid]")?;
+    let fluid = s
+        .get_mut("fluid")
+        .and_then(|t| t.as_table_mut())
+        .context("[fluid]")?;
     fluid.insert("spacing".into(), h.into());
-    let solver = fluid.entry("solver").or_insert(toml::Value::Table(Default::default())).as_table_mut().context("[fluid.solver]")?;
+    let solver = fluid
+        .entry("solver")
+        .or_insert(toml::Value::Table(Default::default()))
+        .as_table_mut()
+        .context("[fluid.solver]")?;
     solver.insert("cfl".into(), cfl.into());
-    for p in s.get_mut("probes").and_then(|p| p.as_array_mut()).context("[[probes]]")? {
+    for p in s
+        .get_mut("probes")
+        .and_then(|p| p.as_array_mut())
+        .context("[[probes]]")?
+    {
         if let Some(t) = p.as_table_mut() {
             if t.get("kind").and_then(|k| k.as_str()) == Some("surface_height") {
                 t.insert("x".into(), (0.5 * h).into());
@@ -93,12 +115,19 @@ fn scene_for(base: &toml::Table, name: &str, h: f64, cfl: f64, t_end: f64) -> Re
 }
 
 fn evaluate(dir: &Path, n: f64, cfl: f64, a: f64, root: &Path) -> Result<RunResult> {
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json"))?)?;
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json"))?)?;
     let series = Series::read(&dir.join("series.csv"))?;
     let curves = Curves::from_series(&series, Setup { a, g: 9.81 })?;
     let errors = errors(&curves, &root.join("validation/reference"))?;
     let z_at_t2 = interpolate(&curves.t_front, &curves.z, 2.0).unwrap_or(f64::NAN);
-    Ok(RunResult { n, cfl, summary, errors, z_at_t2 })
+    Ok(RunResult {
+        n,
+        cfl,
+        summary,
+        errors,
+        z_at_t2,
+    })
 }
 
 fn write_csv(path: &Path, results: &[RunResult]) -> Result<()> {
@@ -127,21 +156,62 @@ fn plot(out: &Path, results: &[RunResult]) -> Result<()> {
     let labels: Vec<String> = cfls.iter().map(|c| format!("cfl {c}")).collect();
     let wall = |r: &RunResult| r.summary["wall_seconds"].as_f64().unwrap_or(f64::NAN);
     let curves = |f: &dyn Fn(&RunResult) -> f64| -> Vec<Curve> {
-        cfls.iter().zip(&labels).map(|(c, l)| Curve { label: l, points: results.iter().filter(|r| r.cfl == *c).map(|r| (wall(r), f(r))).collect(), markers: false }).collect()
+        cfls.iter()
+            .zip(&labels)
+            .map(|(c, l)| Curve {
+                label: l,
+                points: results
+                    .iter()
+                    .filter(|r| r.cfl == *c)
+                    .map(|r| (wall(r), f(r)))
+                    .collect(),
+                markers: false,
+            })
+            .collect()
     };
-    lines(&out.join("work_precision_front.png"), "Dam break: wall time vs front error (shift-corrected RMS of Z)", "wall time (s)", "RMS of Z after best shift", &curves(&|r| r.errors.rms_shifted), true)?;
-    lines(&out.join("work_precision_volume.png"), "Dam break: wall time vs volume error", "wall time (s)", "max |V - V0| / V0", &curves(&|r| r.summary["fluid_volume"]["max_relative_change"].as_f64().unwrap_or(f64::NAN)), true)?;
+    lines(
+        &out.join("work_precision_front.png"),
+        "Dam break: wall time vs front error (shift-corrected RMS of Z)",
+        "wall time (s)",
+        "RMS of Z after best shift",
+        &curves(&|r| r.errors.rms_shifted),
+        true,
+    )?;
+    lines(
+        &out.join("work_precision_volume.png"),
+        "Dam break: wall time vs volume error",
+        "wall time (s)",
+        "max |V - V0| / V0",
+        &curves(&|r| {
+            r.summary["fluid_volume"]["max_relative_change"]
+                .as_f64()
+                .unwrap_or(f64::NAN)
+        }),
+        true,
+    )?;
     Ok(())
 }
 
 /// Observed order of Z(T = 2) from successive halvings: p = log2(|Z_h − Z_h/2| / |Z_h/2 − Z_h/4|).
 fn report_order(results: &[RunResult]) {
-    let Some(cfl) = results.first().map(|r| r.cfl) else { return };
-    let mut z: Vec<(f64, f64)> = results.iter().filter(|r| r.cfl == cfl).map(|r| (r.n, r.z_at_t2)).collect();
+    let Some(cfl) = results.first().map(|r| r.cfl) else {
+        return;
+    };
+    let mut z: Vec<(f64, f64)> = results
+        .iter()
+        .filter(|r| r.cfl == cfl)
+        .map(|r| (r.n, r.z_at_t2))
+        .collect();
     z.sort_by(|a, b| a.0.total_cmp(&b.0));
     println!("front Z at T = 2 (cfl {cfl}): {z:?}");
     for w in z.windows(3) {
         let (d1, d2) = ((w[1].1 - w[0].1).abs(), (w[2].1 - w[1].1).abs());
-        println!("observed order from n = {}, {}, {}: {:.2}", w[0].0, w[1].0, w[2].0, (d1 / d2).log2());
+        println!(
+            "observed order from n = {}, {}, {}: {:.2}",
+            w[0].0,
+            w[1].0,
+            w[2].0,
+            (d1 / d2).log2()
+        );
     }
 }
