@@ -71,3 +71,21 @@ fn falling_volume_fraction_makes_the_fluid_expand() {
     println!("volume ratio {ratio:.5} (expected {:.5})", 1.0 / nf_end);
     assert!((ratio - 1.0 / nf_end).abs() < 0.005 / nf_end);
 }
+
+#[test]
+fn paper_staggered_scheme_holds_a_tank_at_rest() {
+    // The paper's Steps 1 and 3 one after the other (H_v with K_v, then H_p): at rest the fluid
+    // is in equilibrium and the staggered iteration converges at once.
+    let (cfg, walls) = common::tank(
+        0.05,
+        1.0,
+        "[solver]\ndt_max = 0.01\nscheme = \"staggered\"\ntheta = 1.0\nmass_balance = \"paper\"",
+    );
+    let mut s = FluidSolver::new(cfg, &walls, [0.0, -9.81]).unwrap();
+    while s.t < 0.5 - 1e-9 {
+        let r = s.step(0.5 - s.t).unwrap();
+        assert!(r.converged);
+    }
+    let p = pressure_at(&s.nodes, &s.mesh, Vector2::new(0.5, 0.0));
+    assert!((p + 9810.0).abs() < 0.01 * 9810.0, "bottom pressure {p}");
+}

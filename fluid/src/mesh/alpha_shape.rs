@@ -164,3 +164,91 @@ pub fn free_surface_edges(nodes: &Nodes, elements: &[[u32; 3]]) -> Vec<SurfaceEd
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::mesh::Mesh;
+    use crate::nodes::{NodeKind, Nodes, Vec2};
+
+    const UP: Option<Vec2> = Some(Vec2::new(0.0, 1.0));
+
+    /// A wall polyline of nodes at the given points (neighbours recorded as wall edges).
+    fn wall(nodes: &mut Nodes, pts: &[(f64, f64)]) {
+        let first = nodes.len() as u32;
+        for &(x, y) in pts {
+            nodes.push(Vec2::new(x, y), Vec2::zeros(), 0.0, NodeKind::Wall(0));
+        }
+        for k in 0..pts.len() as u32 - 1 {
+            nodes.wall_edges.push((first + k, first + k + 1));
+        }
+    }
+
+    fn fluid(nodes: &mut Nodes, x: f64, y: f64) {
+        nodes.push(Vec2::new(x, y), Vec2::zeros(), 0.0, NodeKind::Fluid);
+    }
+
+    /// Tank corner: left wall x = 0 up to y = 3, floor y = 0; fluid on the unit lattice
+    /// 1 ≤ x ≤ 3, 1 ≤ y ≤ 2 (plus x = 1..3 on y = 1, 2), free surface at y = 2.
+    fn corner_tank() -> Nodes {
+        let mut n = Nodes::default();
+        wall(
+            &mut n,
+            &[
+                (0.0, 3.0),
+                (0.0, 2.0),
+                (0.0, 1.0),
+                (0.0, 0.0),
+                (1.0, 0.0),
+                (2.0, 0.0),
+                (3.0, 0.0),
+            ],
+        );
+        for y in [1.0, 2.0] {
+            for x in [1.0, 2.0, 3.0] {
+                fluid(&mut n, x, y);
+            }
+        }
+        n
+    }
+
+    #[test]
+    fn wall_spike_above_a_free_surface_is_not_fluid() {
+        let n = corner_tank();
+        let m = Mesh::build(&n, 1.0, 1.2, UP);
+        for e in &m.elements {
+            let c = e.iter().map(|&i| n.x[i as usize]).sum::<Vec2>() / 3.0;
+            assert!(
+                c.y < 2.0,
+                "element with centroid {c:?} lies above the free surface y = 2"
+            );
+        }
+    }
+
+    #[test]
+    fn tank_corner_is_fluid_whichever_diagonal_delaunay_picks() {
+        // The fluid covers the rectangle [0, 3] x [0, 2]: 6 m², corner included. Moving a floor
+        // node by ±1e-9 makes Delaunay pick either diagonal of the corner square.
+        for eps in [1e-9, -1e-9] {
+            let mut n = corner_tank();
+            n.x[4].y += eps; // floor node (1, 0)
+            let m = Mesh::build(&n, 1.0, 1.2, UP);
+            assert!(
+                (m.volume(&n.x) - 6.0).abs() < 1e-6,
+                "volume {} with eps {eps}",
+                m.volume(&n.x)
+            );
+        }
+    }
+
+    #[test]
+    fn dry_floor_ahead_of_a_front_is_not_wetted() {
+        // A single fluid node at (0.4, 0.8) above a floor 0, 1, 2: the triangle (1, 2, F) would
+        // wet the floor between 1 and 2, ahead of the fluid; only (0, 1, F) is fluid.
+        let mut n = Nodes::default();
+        wall(&mut n, &[(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)]);
+        fluid(&mut n, 0.4, 0.8);
+        let m = Mesh::build(&n, 1.0, 1.2, UP);
+        assert_eq!(m.elements.len(), 1);
+        assert!((m.volume(&n.x) - 0.4).abs() < 1e-12);
+    }
+}
