@@ -12,9 +12,30 @@ use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
-/// Runs the fluid of `scene`, writing into `out`.
+/// Runs the fluid of `scene`, writing into `out`. `summary.json` is written on every path: with
+/// status `"failed"` and the error when the run stops early.
 pub fn run(scene: &Scene, out: &Path, run_id: &str) -> Result<()> {
     let started = Instant::now();
+    let mut summary_written = false;
+    let result = run_inner(scene, out, run_id, started, &mut summary_written);
+    if let Err(e) = &result {
+        if !summary_written {
+            let mut s = Summary::failed(scene.name(), run_id, format!("{e:#}"));
+            s.wall_seconds = started.elapsed().as_secs_f64();
+            // Keep the original error if this fails too.
+            let _ = output::write_summary(out, &s);
+        }
+    }
+    result
+}
+
+fn run_inner(
+    scene: &Scene,
+    out: &Path,
+    run_id: &str,
+    started: Instant,
+    summary_written: &mut bool,
+) -> Result<()> {
     let cfg = scene.fluid.clone().context("the scene has no fluid")?;
     let mut solver = FluidSolver::new(cfg, &scene.walls, scene.gravity)?;
     let names: Vec<&str> = scene.probes.iter().map(|p| p.name()).collect();
@@ -186,6 +207,7 @@ pub fn run(scene: &Scene, out: &Path, run_id: &str) -> Result<()> {
         }
     }
     output::write_summary(out, &summary)?;
+    *summary_written = true;
     result?;
     writeln!(stdout.lock(), "done")?;
     Ok(())

@@ -114,6 +114,9 @@ fn check_fluid(scene: &Scene) -> Result<()> {
 }
 
 fn run(scene_path: &Path, out: Option<PathBuf>, quiet: bool, stall_timeout: f64) -> Result<()> {
+    if !(stall_timeout.is_finite() && stall_timeout > 0.0) {
+        anyhow::bail!("--stall-timeout must be a positive number of seconds, got {stall_timeout}");
+    }
     let scene = Scene::load(scene_path)?;
     check_fluid(&scene)?;
     let out = out.unwrap_or_else(|| Path::new("out").join(scene.name()));

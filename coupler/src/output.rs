@@ -191,6 +191,32 @@ pub struct SolverStats {
     pub lu_fallbacks: usize,
 }
 
+impl Summary {
+    /// The summary of a run that stopped before its first step.
+    pub fn failed(scene: &str, run_id: &str, error: String) -> Summary {
+        Summary {
+            scene: scene.to_string(),
+            status: "failed".into(),
+            error: Some(error),
+            run_id: run_id.to_string(),
+            dimension: 2,
+            steps: 0,
+            t_end: 0.0,
+            wall_seconds: 0.0,
+            microseconds_per_step_per_node: 0.0,
+            phase_seconds: PhaseSeconds::default(),
+            newton_iterations: IterationStats::default(),
+            unconverged_steps: 0,
+            rejected_attempts: 0,
+            fluid_volume: VolumeStats::default(),
+            nodes: NodeStats::default(),
+            linear_solver: SolverStats::default(),
+            particle_count: 0,
+            probes: serde_json::Map::new(),
+        }
+    }
+}
+
 /// Writes `summary.json`.
 pub fn write_summary(dir: &Path, summary: &Summary) -> Result<()> {
     let path = dir.join("summary.json");

@@ -6,7 +6,7 @@
 //! detected, stopped and reported, and a worker that dies is reported with the last lines of its
 //! standard error.
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
@@ -72,6 +72,13 @@ pub fn run_fluid_worker(
         }
     });
     let mut done = false;
+    let silent_for = |what: &str, child: &mut Child| -> anyhow::Error {
+        stop(child);
+        anyhow::anyhow!(
+            "the fluid process {what} for {} s and was stopped",
+            stall.as_secs_f64()
+        )
+    };
     loop {
         match rx.recv_timeout(stall) {
             Ok(line) => {
@@ -83,19 +90,36 @@ pub fn run_fluid_worker(
             }
             Err(mpsc::RecvTimeoutError::Disconnected) => break,
             Err(mpsc::RecvTimeoutError::Timeout) => {
-                stop(&mut child);
-                bail!(
-                    "the fluid process reported nothing for {} s and was stopped",
-                    stall.as_secs_f64()
-                );
+                let e = silent_for("reported nothing", &mut child);
+                return Err(with_stderr(e, err_reader));
             }
         }
     }
-    let status = child.wait().context("waiting for the fluid process")?;
-    let err = err_reader.join().unwrap_or_default();
+    // Standard output is closed: the worker is exiting. Wait for it, but not forever.
+    let deadline = std::time::Instant::now() + stall;
+    let status = loop {
+        if let Some(status) = child.try_wait().context("waiting for the fluid process")? {
+            break status;
+        }
+        if std::time::Instant::now() > deadline {
+            let e = silent_for("closed its output but did not exit", &mut child);
+            return Err(with_stderr(e, err_reader));
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    };
     if status.success() && done {
+        let _ = err_reader.join();
         return Ok(());
     }
+    Err(with_stderr(
+        anyhow::anyhow!("the fluid process failed ({status})"),
+        err_reader,
+    ))
+}
+
+/// Appends the last lines the worker wrote to standard error.
+fn with_stderr(e: anyhow::Error, err_reader: std::thread::JoinHandle<String>) -> anyhow::Error {
+    let err = err_reader.join().unwrap_or_default();
     let tail: Vec<&str> = err
         .lines()
         .rev()
@@ -104,7 +128,11 @@ pub fn run_fluid_worker(
         .into_iter()
         .rev()
         .collect();
-    bail!("the fluid process failed ({status}):\n{}", tail.join("\n"))
+    if tail.is_empty() {
+        e
+    } else {
+        anyhow::anyhow!("{e}; its last messages:\n{}", tail.join("\n"))
+    }
 }
 
 fn stop(child: &mut Child) {

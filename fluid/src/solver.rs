@@ -263,15 +263,24 @@ impl FluidSolver {
         let mut dt = self.time_step().min(dt_limit);
         self.save_old_state();
         for attempt in 0..MAX_ATTEMPTS {
-            let (iterations, converged) = self.newton_loop(dt)?;
-            match self.check_step() {
-                Ok(()) => {
+            let outcome = match self.newton_loop(dt) {
+                Ok(r) => self.check_step().map(|()| r),
+                // A diverging iteration is a rejected attempt like a wall crossing: redo the step
+                // with half the time step.
+                Err(FluidError::NonFinite { what, .. }) => {
+                    Err(format!("non-finite {what} in the Newton iteration"))
+                }
+                Err(e) => return Err(e),
+            };
+            match outcome {
+                Ok((iterations, converged)) => {
                     report.t = self.t + dt;
                     report.dt = dt;
                     report.iterations = iterations;
                     report.converged = converged;
                     report.rejected = attempt;
                     self.t += dt;
+                    self.move_walls(dt);
                     self.commit_coupling_fields();
                     report.volume = self.volume();
                     report.isolated = (0..self.nodes.len())
@@ -721,6 +730,15 @@ impl FluidSolver {
             return Err(format!("element at ({:.5}, {:.5}) would invert", c.x, c.y));
         }
         Ok(())
+    }
+
+    /// Moves the wall segments with their prescribed velocity (the wall nodes moved in Step 4).
+    fn move_walls(&mut self, dt: f64) {
+        for w in &mut self.walls {
+            let shift = self.wall_velocity[w.wall as usize] * dt;
+            w.a += shift;
+            w.b += shift;
+        }
     }
 
     /// On acceptance, the coupling fields at tⁿ⁺¹ become those at tⁿ of the next step.

@@ -89,3 +89,46 @@ fn paper_staggered_scheme_holds_a_tank_at_rest() {
     let p = pressure_at(&s.nodes, &s.mesh, Vector2::new(0.5, 0.0));
     assert!((p + 9810.0).abs() < 0.01 * 9810.0, "bottom pressure {p}");
 }
+
+#[test]
+fn a_moving_piston_pushes_the_fluid_without_leaks() {
+    // A vertical piston at x = 0.25 moving at +0.2 m/s into water that fills x ∈ [0.3, 1.5]:
+    // the wall segments move with the piston, no fluid node ends up behind it, and the volume is
+    // kept (the fluid rises in front of the piston). The FIC free-surface term lets the volume
+    // change in proportion to τ ~ Δt/2ρ times the surface pressure: measured −1.5% with
+    // Δt = 0.01 s and −0.16% with Δt = 0.002 s, which this test uses.
+    let cfg: fluid::config::FluidConfig = toml::from_str(
+        "density = 1000.0\nviscosity = 1e-3\nbulk_modulus = 2.2e9\nspacing = 0.05\n\
+         regions = [{ rectangle = { min = [0.3, 0.0], max = [1.5, 0.5] } }]\n[solver]\ndt_max = 0.002\n",
+    )
+    .unwrap();
+    let walls = vec![
+        fluid::config::WallConfig {
+            polyline: vec![[0.0, 1.5], [0.0, 0.0], [1.5, 0.0], [1.5, 1.5]],
+            velocity: [0.0, 0.0],
+        },
+        fluid::config::WallConfig {
+            polyline: vec![[0.25, 0.025], [0.25, 1.2]],
+            velocity: [0.2, 0.0],
+        },
+    ];
+    let mut s = FluidSolver::new(cfg, &walls, [0.0, -9.81]).unwrap();
+    let v0 = s.volume();
+    let (mut remesh, mut solve, mut removed) = (0.0, 0.0, 0);
+    while s.t < 0.5 - 1e-9 {
+        let r = s.step(0.5 - s.t).unwrap();
+        remesh += (r.volume_after_remesh - r.volume_before_remesh) / v0;
+        solve += (r.volume - r.volume_after_remesh) / v0;
+        removed += r.changes.removed_wall + r.changes.removed_close;
+    }
+    println!("remesh {remesh:+.4} solve {solve:+.4} removed {removed}");
+    let piston = 0.25 + 0.2 * s.t;
+    let behind = (0..s.nodes.len())
+        .filter(|&i| s.nodes.is_fluid(i) && s.nodes.x[i].x < piston)
+        .count();
+    let dv = s.volume() / v0 - 1.0;
+    println!("piston at {piston:.3} m: {behind} fluid nodes behind it, volume change {dv:+.4}");
+    assert_eq!(behind, 0);
+    assert!(dv.abs() < 0.01);
+    assert!((s.walls.iter().find(|w| w.wall == 1).unwrap().a.x - piston).abs() < 1e-9);
+}

@@ -41,7 +41,11 @@ pub fn fluid_triangles(
         })
         .copied()
         .collect();
-    let Some(up) = up else { return alpha };
+    let Some(up) = up else {
+        let mut fluid = alpha;
+        fill_wall_corners(nodes, triangles, max_radius, &mut fluid);
+        return fluid;
+    };
     let mut surface = vec![false; nodes.len()];
     for s in free_surface_edges(nodes, &alpha) {
         surface[s.a as usize] = true;
@@ -134,7 +138,8 @@ fn wall_contact_is_wetted(
     }
 }
 
-/// Edges of exactly one element whose two nodes are not both wall nodes: the free surface.
+/// Edges of exactly one element that are not wall segments (two neighbouring wall nodes): the
+/// free surface.
 /// Sorted, so the result does not depend on hashing.
 pub fn free_surface_edges(nodes: &Nodes, elements: &[[u32; 3]]) -> Vec<SurfaceEdge> {
     let mut edges: Vec<(u32, u32, u32, bool)> = Vec::with_capacity(3 * elements.len());
@@ -154,7 +159,9 @@ pub fn free_surface_edges(nodes: &Nodes, elements: &[[u32; 3]]) -> Vec<SurfaceEd
         }
         if j == i + 1 {
             let (lo, hi, e, forward) = edges[i];
-            let wall_edge = !nodes.is_fluid(lo as usize) && !nodes.is_fluid(hi as usize);
+            let wall_edge = !nodes.is_fluid(lo as usize)
+                && !nodes.is_fluid(hi as usize)
+                && nodes.is_wall_edge(lo, hi);
             if !wall_edge {
                 let (a, b) = if forward { (lo, hi) } else { (hi, lo) };
                 out.push(SurfaceEdge { a, b, element: e });

@@ -63,26 +63,27 @@ pub fn removal_mask(
                 continue;
             }
             let x = nodes.x[i];
-            if grid.any_within(&nodes.x, x, r_pair) {
-                // i is close to an earlier kept node j: drop i unless i is on the surface and
-                // that neighbour is not, in which case the neighbour goes.
-                let j = grid.nearest_within(&nodes.x, x, r_pair).unwrap();
-                if surface(i) && !surface(j) && keep[j] {
+            // i is close to earlier kept nodes: a surface node i replaces interior neighbours
+            // (one at a time, nearest first); otherwise i goes.
+            let mut keep_i = true;
+            while let Some(j) = grid.nearest_within(&nodes.x, x, r_pair) {
+                changes.removed_close += 1;
+                if surface(i) && !surface(j) {
                     keep[j] = false;
                     grid.remove(nodes.x[j], j);
-                    grid.insert(x, i);
                 } else {
                     keep[i] = false;
+                    keep_i = false;
+                    break;
                 }
-                changes.removed_close += 1;
-            } else {
+            }
+            if keep_i {
                 grid.insert(x, i);
             }
         }
     }
     keep
 }
-
 /// The bounding box of the walls enlarged by `margin`, if there are walls.
 fn wall_box(walls: &[WallSegment], margin: f64) -> Option<(Vec2, Vec2)> {
     let first = walls.first()?;
@@ -123,10 +124,12 @@ pub fn insert_in_large_triangles(
         let p = mean(&|i| nodes.p[i]);
         let nf = mean(&|i| nodes.n_f[i]);
         let nf_old = mean(&|i| nodes.n_f_old[i]);
+        let f_pf = (nodes.f_pf[a] + nodes.f_pf[b] + nodes.f_pf[c]) / 3.0;
         nodes.push(g, v, p, crate::nodes::NodeKind::Fluid);
         let last = nodes.len() - 1;
         nodes.n_f[last] = nf;
         nodes.n_f_old[last] = nf_old;
+        nodes.f_pf[last] = f_pf;
         changes.inserted += 1;
         added = true;
     }
