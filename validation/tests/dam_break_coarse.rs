@@ -46,6 +46,14 @@ fn coarse_dam_break_front_mass_and_iterations() {
         let r = s.step(t_end - s.t).unwrap();
         its.push(r.iterations);
         max_dv = max_dv.max(((r.volume - v0) / v0).abs());
+        // Section 10.2: no fluid node ever leaks through a wall.
+        let leaked = (0..s.nodes.len())
+            .filter(|&i| s.nodes.is_fluid(i))
+            .any(|i| {
+                let x = s.nodes.x[i];
+                x.x < 0.0 || x.y < 0.0 || x.x > 4.0 * a
+            });
+        assert!(!leaked, "a fluid node crossed a wall at t = {}", s.t);
         rows.push(vec![
             s.t,
             front.evaluate(&s.nodes, &s.mesh),
