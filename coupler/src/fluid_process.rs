@@ -54,6 +54,7 @@ fn run_inner(
         newton_iterations: IterationStats::default(),
         unconverged_steps: 0,
         rejected_attempts: 0,
+        remesh_skipped_steps: 0,
         fluid_volume: VolumeStats::default(),
         nodes: NodeStats {
             initial: solver.nodes.len(),
@@ -99,6 +100,7 @@ fn run_inner(
             summary.steps += 1;
             summary.unconverged_steps += usize::from(!r.converged);
             summary.rejected_attempts += r.rejected;
+            summary.remesh_skipped_steps += usize::from(r.changes.skipped);
             let vs = &mut summary.fluid_volume;
             let remesh = (r.volume_after_remesh - r.volume_before_remesh) / v0;
             vs.max_remesh_relative_change = vs.max_remesh_relative_change.max(remesh.abs());

@@ -119,6 +119,8 @@ pub struct Summary {
     pub unconverged_steps: usize,
     /// Step attempts rejected (wall crossing, inverted element) and redone with half the step.
     pub rejected_attempts: usize,
+    /// Steps whose remesh was skipped (nothing moved more than `remesh.skip_displacement`).
+    pub remesh_skipped_steps: usize,
     /// Fluid volume bookkeeping.
     pub fluid_volume: VolumeStats,
     /// Node counts and node management.
@@ -208,6 +210,7 @@ impl Summary {
             newton_iterations: IterationStats::default(),
             unconverged_steps: 0,
             rejected_attempts: 0,
+            remesh_skipped_steps: 0,
             fluid_volume: VolumeStats::default(),
             nodes: NodeStats::default(),
             linear_solver: SolverStats::default(),

@@ -157,9 +157,13 @@ pub struct RemeshParams {
     pub remove_distance: f64,
     /// A fluid node closer than this (× h) to a wall node is removed.
     pub wall_distance: f64,
-    /// A node is inserted at the circumcentre-safe centroid of a fluid triangle whose
-    /// circumradius exceeds this (× h); must be below `alpha`.
+    /// A node is inserted at the centroid of a fluid triangle whose circumradius exceeds this
+    /// (× h); must be below `alpha`.
     pub insert_radius: f64,
+    /// The remesh is skipped (mesh and numbering kept, so the symbolic factorization is reused)
+    /// when no node moved more than this (× h) since the mesh was built and node management has
+    /// nothing to do; 0 remeshes every step.
+    pub skip_displacement: f64,
 }
 
 impl Default for RemeshParams {
@@ -169,6 +173,7 @@ impl Default for RemeshParams {
             remove_distance: 0.3,
             wall_distance: 0.3,
             insert_radius: 0.9,
+            skip_displacement: 1e-3,
         }
     }
 }
@@ -257,6 +262,7 @@ impl FluidConfig {
         non_negative("fluid.remesh.remove_distance", m.remove_distance)?;
         non_negative("fluid.remesh.wall_distance", m.wall_distance)?;
         positive("fluid.remesh.insert_radius", m.insert_radius)?;
+        non_negative("fluid.remesh.skip_displacement", m.skip_displacement)?;
         if m.insert_radius >= m.alpha {
             return bad(
                 "remesh.insert_radius",

@@ -110,6 +110,8 @@ pub struct FluidSolver {
     pub nodes: Nodes,
     /// The current mesh (built at the start of the last step, on the positions at its tⁿ).
     pub mesh: Mesh,
+    /// Node positions when the mesh was built (to decide whether a remesh can be skipped).
+    mesh_positions: Vec<Vec2>,
     /// Current time, s.
     pub t: f64,
     /// Phase times.
@@ -163,6 +165,7 @@ impl FluidSolver {
                 .iter()
                 .map(|w| Vec2::new(w.velocity[0], w.velocity[1]))
                 .collect(),
+            mesh_positions: nodes.x.clone(),
             nodes,
             mesh,
             t: 0.0,
@@ -318,7 +321,12 @@ impl FluidSolver {
             &params,
             &mut changes,
         );
-        if keep.iter().any(|k| !k) {
+        let unchanged = keep.iter().all(|&k| k);
+        if unchanged && self.mesh_is_current(h, &params) {
+            changes.skipped = true;
+            return changes;
+        }
+        if !unchanged {
             self.nodes.retain(&keep);
         }
         self.mesh = Mesh::build(&self.nodes, h, params.alpha, up(self.gravity));
@@ -331,7 +339,22 @@ impl FluidSolver {
         ) {
             self.mesh = Mesh::build(&self.nodes, h, params.alpha, up(self.gravity));
         }
+        self.mesh_positions.clone_from(&self.nodes.x);
         changes
+    }
+
+    /// Is the mesh still the one a remesh would build? True when no node moved more than
+    /// `skip_displacement · h` since it was built and no triangle needs a new node.
+    fn mesh_is_current(&self, h: f64, params: &crate::config::RemeshParams) -> bool {
+        let limit = params.skip_displacement * h;
+        limit > 0.0
+            && self.mesh_positions.len() == self.nodes.len()
+            && self
+                .mesh_positions
+                .iter()
+                .zip(&self.nodes.x)
+                .all(|(a, b)| (a - b).norm() < limit)
+            && !node_management::needs_insertion(&self.nodes, &self.mesh, h, params)
     }
 
     /// Remark 9: Δt = min(cfl · min_e l^e / |v|_e, Δt_b, dt_max), where |v|_e is the largest

@@ -18,6 +18,8 @@ pub struct NodeChanges {
     /// Fluid nodes removed because they left the region enclosed by the walls' bounding box
     /// (enlarged by 2 h), e.g. splashes thrown over an open wall.
     pub removed_outside: usize,
+    /// The remesh was skipped: nothing moved enough and nothing needed managing.
+    pub skipped: bool,
 }
 
 /// Marks fluid nodes for removal. A pair of fluid nodes closer than `remove_distance·h` loses one
@@ -95,6 +97,28 @@ fn wall_box(walls: &[WallSegment], margin: f64) -> Option<(Vec2, Vec2)> {
     Some((lo - Vec2::repeat(margin), hi + Vec2::repeat(margin)))
 }
 
+/// Would [`insert_in_large_triangles`] insert any node?
+pub fn needs_insertion(nodes: &Nodes, mesh: &Mesh, h: f64, params: &RemeshParams) -> bool {
+    mesh.elements
+        .iter()
+        .any(|t| insertion_point(nodes, t, h, params).is_some())
+}
+
+/// The centroid of triangle `t` if a node is to be inserted there.
+fn insertion_point(nodes: &Nodes, t: &[u32; 3], h: f64, params: &RemeshParams) -> Option<Vec2> {
+    let [a, b, c] = t.map(|i| i as usize);
+    let (xa, xb, xc) = (nodes.x[a], nodes.x[b], nodes.x[c]);
+    if circumradius(xa, xb, xc) <= params.insert_radius * h {
+        return None;
+    }
+    let g: Vec2 = (xa + xb + xc) / 3.0;
+    let d_min = 2.0 * params.remove_distance * h;
+    if [xa, xb, xc].iter().any(|x| (x - g).norm() < d_min) {
+        return None;
+    }
+    Some(g)
+}
+
 /// Inserts a node at the centroid of every fluid triangle whose circumradius exceeds
 /// `insert_radius·h`, provided the centroid is at least `2·remove_distance·h` from the
 /// triangle's nodes (so the new node is not removed at once). The new node takes the mean
@@ -106,19 +130,12 @@ pub fn insert_in_large_triangles(
     params: &RemeshParams,
     changes: &mut NodeChanges,
 ) -> bool {
-    let r_max = params.insert_radius * h;
-    let d_min = 2.0 * params.remove_distance * h;
     let mut added = false;
     for t in &mesh.elements {
+        let Some(g) = insertion_point(nodes, t, h, params) else {
+            continue;
+        };
         let [a, b, c] = t.map(|i| i as usize);
-        let (xa, xb, xc) = (nodes.x[a], nodes.x[b], nodes.x[c]);
-        if circumradius(xa, xb, xc) <= r_max {
-            continue;
-        }
-        let g: Vec2 = (xa + xb + xc) / 3.0;
-        if [xa, xb, xc].iter().any(|x| (x - g).norm() < d_min) {
-            continue;
-        }
         let mean = |f: &dyn Fn(usize) -> f64| (f(a) + f(b) + f(c)) / 3.0;
         let v = (nodes.v[a] + nodes.v[b] + nodes.v[c]) / 3.0;
         let p = mean(&|i| nodes.p[i]);
