@@ -8,7 +8,9 @@
 //! keeps it, and it then carries weight that no pressure gradient holds, so a tank at rest would
 //! never come to rest and the spike would flicker in and out of the domain (a volume jump of h²/2
 //! per wall each time). Such triangles are not fluid. The same triangle under a thin layer on a
-//! floor (fluid node above the wall edge) is kept.
+//! floor (fluid node above the wall edge) is kept. Known limitation: the rule looks at gravity,
+//! not at the wall's fluid side, so fluid does not wet a lid or an overhang from below (its wall
+//! triangles are dropped and the node is eventually removed at `remesh.wall_distance`).
 //!
 //! Conversely, a triangle of three wall nodes is fluid when it shares an edge that is not a wall
 //! segment with a fluid triangle: it fills a concave corner of the container (the corner square
