@@ -43,7 +43,7 @@ use crate::config::{FluidConfig, WallConfig};
 use crate::config::{MassBalance, Scheme};
 use crate::error::FluidError;
 use crate::fic::assembly::{self, DofMap, IterationState, Material, StepGeometry, NONE};
-use crate::linear::{Factor, LdltSolver, LowerTriplets, SpdSolver};
+use crate::linear::{Factor, LdltSolver, LowerTriplets, LuSolver, SpdSolver, Triplets};
 use crate::mesh::node_management::{self, NodeChanges};
 use crate::mesh::{signed_area, Mesh};
 use crate::nodes::{self, Nodes, Vec2, WallSegment};
@@ -122,6 +122,8 @@ pub struct FluidSolver {
     pub pressure_solver: SpdSolver,
     /// Coupled velocity–pressure solver (monolithic scheme).
     pub coupled_solver: LdltSolver,
+    /// Coupled solver for the non-symmetric matrix with free-surface terms.
+    pub coupled_lu: LuSolver,
     scratch: Scratch,
 }
 
@@ -130,6 +132,7 @@ struct Scratch {
     hv: LowerTriplets,
     hp: LowerTriplets,
     coupled: LowerTriplets,
+    coupled_full: Triplets,
     zeros: Vec<f64>,
     r: Vec<f64>,
     rhs: Vec<f64>,
@@ -173,6 +176,7 @@ impl FluidSolver {
             velocity_solver: SpdSolver::default(),
             pressure_solver: SpdSolver::default(),
             coupled_solver: LdltSolver::default(),
+            coupled_lu: LuSolver::default(),
             scratch: Scratch::default(),
             cfg,
         };
@@ -548,27 +552,51 @@ impl FluidSolver {
             }
             Scheme::Monolithic => {
                 let scale = self.pressure_row_scale();
-                assembly::assemble_coupled_matrix(
-                    &self.mesh,
-                    x_old,
-                    geo,
-                    dofs,
-                    &mat,
-                    dt,
-                    scale,
-                    &mut self.scratch.coupled,
-                );
-                self.times.assemble += ta.elapsed().as_secs_f64();
-                let ts = Instant::now();
-                let a = self
-                    .coupled_solver
-                    .factor(&self.scratch.coupled)
-                    .map_err(|e| FluidError::Factorization {
-                        matrix: "[M0/dt+K, Q; Qt, -H_p]",
-                        t,
-                        detail: e.0,
-                    })?;
-                self.times.solve += ts.elapsed().as_secs_f64();
+                let fs = self.cfg.solver.free_surface_terms;
+                let (mesh, sc) = (&self.mesh, &mut self.scratch);
+                let a = if fs {
+                    // Non-symmetric with the free-surface terms: sparse LU.
+                    sc.coupled_full.reset(dofs.n_velocity + dofs.n_pressure);
+                    assembly::coupled_matrix_entries(
+                        mesh,
+                        &sc.x_old,
+                        geo,
+                        dofs,
+                        &mat,
+                        dt,
+                        scale,
+                        true,
+                        |r, c, v| sc.coupled_full.add(r, c, v),
+                    );
+                    self.times.assemble += ta.elapsed().as_secs_f64();
+                    let ts = Instant::now();
+                    let a = self.coupled_lu.factor(&self.scratch.coupled_full);
+                    self.times.solve += ts.elapsed().as_secs_f64();
+                    a
+                } else {
+                    sc.coupled.reset(dofs.n_velocity + dofs.n_pressure);
+                    assembly::coupled_matrix_entries(
+                        mesh,
+                        &sc.x_old,
+                        geo,
+                        dofs,
+                        &mat,
+                        dt,
+                        scale,
+                        false,
+                        |r, c, v| sc.coupled.add(r, c, v),
+                    );
+                    self.times.assemble += ta.elapsed().as_secs_f64();
+                    let ts = Instant::now();
+                    let a = self.coupled_solver.factor(&self.scratch.coupled);
+                    self.times.solve += ts.elapsed().as_secs_f64();
+                    a
+                }
+                .map_err(|e| FluidError::Factorization {
+                    matrix: "[M0/dt+K, Q; Qt, -H_p]",
+                    t,
+                    detail: e.0,
+                })?;
                 IterationFactors::Monolithic { a }
             }
         };

@@ -106,7 +106,9 @@ pub fn assemble_velocity_matrix(
     out: &mut LowerTriplets,
 ) {
     out.reset(dofs.n_velocity);
-    velocity_matrix_entries(mesh, geo, dofs, mat, dt, theta, |r, c, v| out.add(r, c, v));
+    velocity_matrix_entries(mesh, geo, dofs, mat, dt, theta, &mut |r, c, v| {
+        out.add(r, c, v)
+    });
 }
 
 /// Entries of M0/Δt + K + θ K_v over the velocity unknowns, passed to `add(row, col, value)`.
@@ -117,7 +119,7 @@ pub fn velocity_matrix_entries(
     mat: &Material,
     dt: f64,
     theta: f64,
-    mut add: impl FnMut(usize, usize, f64),
+    add: &mut impl FnMut(usize, usize, f64),
 ) {
     let tdk = theta * dt * mat.bulk_modulus;
     for (e, t) in mesh.elements.iter().zip(&geo.triangles) {
@@ -227,13 +229,16 @@ pub fn gradient_matrix_entries(
 /// [ M0/Δt + K    Q   ] [Δv]   [ −r̄_m(v^k, p = 0)        ]
 /// [ Qᵀ          −H_p ] [ p ] = [ −(M1 pⁿ/Δt + Qᵀ v^k + f_p) ]
 /// ```
-/// symmetric quasi-definite (velocity unknowns first, then pressures; lower triangle).
+/// symmetric quasi-definite (velocity unknowns first, then pressures), its entries passed to
+/// `add(row, col, value)` (both triangles).
 ///
 /// With the mid-step mass balance the pressure rows are multiplied by 2 (the constraint acts on
 /// ½(ⁿv + ⁿ⁺¹v), so its derivative is ½ Qᵀ): `pressure_scale` is 2 then, 1 otherwise, and keeps the
-/// matrix symmetric.
+/// matrix symmetric. With `free_surface_terms`, the derivative of f_p's term ∫_Γt τ N ρ Dv_n/Dt
+/// with respect to the velocities is added to the pressure rows, which makes the matrix
+/// non-symmetric (solve it by LU).
 #[allow(clippy::too_many_arguments)]
-pub fn assemble_coupled_matrix(
+pub fn coupled_matrix_entries(
     mesh: &Mesh,
     x: &[Vec2],
     geo: &StepGeometry,
@@ -241,18 +246,47 @@ pub fn assemble_coupled_matrix(
     mat: &Material,
     dt: f64,
     pressure_scale: f64,
-    out: &mut LowerTriplets,
+    free_surface_terms: bool,
+    mut add: impl FnMut(usize, usize, f64),
 ) {
     let nv = dofs.n_velocity;
-    out.reset(nv + dofs.n_pressure);
-    velocity_matrix_entries(mesh, geo, dofs, mat, dt, 0.0, |r, c, v| out.add(r, c, v));
+    velocity_matrix_entries(mesh, geo, dofs, mat, dt, 0.0, &mut add);
     gradient_matrix_entries(mesh, geo, dofs, |r, c, v| {
-        out.add(r, nv + c, v);
-        out.add(nv + c, r, v);
+        add(r, nv + c, v);
+        add(nv + c, r, v);
     });
     pressure_matrix_entries(mesh, x, geo, dofs, mat, dt, |r, c, v| {
-        out.add(nv + r, nv + c, -pressure_scale * v)
+        add(nv + r, nv + c, -pressure_scale * v)
     });
+    if !free_surface_terms {
+        return;
+    }
+    // Pressure row i, velocity column (j, a): −scale · ∂(−f_p,i)/∂v_j,a with
+    // f_p,i ⊃ τ ρ/Δt ∫ N_i N_j dΓ (v_j − vⁿ_j)·n.
+    for s in &mesh.free_surface {
+        let el = s.element as usize;
+        let tau = geo.tau[el];
+        let edge = x[s.b as usize] - x[s.a as usize];
+        let len = edge.norm();
+        if len == 0.0 {
+            continue;
+        }
+        let n = Vec2::new(edge.y, -edge.x) / len;
+        let ends = [s.a as usize, s.b as usize];
+        for (ii, &i) in ends.iter().enumerate() {
+            let row = nv + dofs.pressure[i] as usize;
+            for (jj, &j) in ends.iter().enumerate() {
+                let col = dofs.velocity[j];
+                if col == NONE {
+                    continue;
+                }
+                let m = len / 6.0 * if ii == jj { 2.0 } else { 1.0 };
+                let c = pressure_scale * tau * mat.density / dt * m;
+                add(row, col as usize, c * n.x);
+                add(row, col as usize + 1, c * n.y);
+            }
+        }
+    }
 }
 
 /// The fields one Newton iteration reads.
