@@ -192,26 +192,35 @@ fn plot(out: &Path, results: &[RunResult]) -> Result<()> {
     Ok(())
 }
 
-/// Observed order of Z(T = 2) from successive halvings: p = log2(|Z_h − Z_h/2| / |Z_h/2 − Z_h/4|).
+/// Observed order of Z(T = 2) from successive halvings, for each time-step factor:
+/// p = log2(|Z_h − Z_h/2| / |Z_h/2 − Z_h/4|).
 fn report_order(results: &[RunResult]) {
-    let Some(cfl) = results.first().map(|r| r.cfl) else {
-        return;
-    };
-    let mut z: Vec<(f64, f64)> = results
-        .iter()
-        .filter(|r| r.cfl == cfl)
-        .map(|r| (r.n, r.z_at_t2))
-        .collect();
-    z.sort_by(|a, b| a.0.total_cmp(&b.0));
-    println!("front Z at T = 2 (cfl {cfl}): {z:?}");
-    for w in z.windows(3) {
-        let (d1, d2) = ((w[1].1 - w[0].1).abs(), (w[2].1 - w[1].1).abs());
-        println!(
-            "observed order from n = {}, {}, {}: {:.2}",
-            w[0].0,
-            w[1].0,
-            w[2].0,
-            (d1 / d2).log2()
-        );
+    let mut cfls: Vec<f64> = results.iter().map(|r| r.cfl).collect();
+    cfls.sort_by(f64::total_cmp);
+    cfls.dedup();
+    for cfl in cfls {
+        let mut z: Vec<(f64, f64)> = results
+            .iter()
+            .filter(|r| r.cfl == cfl)
+            .map(|r| (r.n, r.z_at_t2))
+            .collect();
+        z.sort_by(|a, b| a.0.total_cmp(&b.0));
+        println!("front Z at T = 2 (cfl {cfl}): {z:?}");
+        for w in z.windows(3) {
+            let (d1, d2) = ((w[1].1 - w[0].1).abs(), (w[2].1 - w[1].1).abs());
+            let monotone = (w[1].1 - w[0].1) * (w[2].1 - w[1].1) > 0.0;
+            println!(
+                "observed order from n = {}, {}, {}: {:.2}{}",
+                w[0].0,
+                w[1].0,
+                w[2].0,
+                (d1 / d2).log2(),
+                if monotone {
+                    ""
+                } else {
+                    " (not monotone: no order)"
+                }
+            );
+        }
     }
 }
