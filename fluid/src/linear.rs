@@ -21,36 +21,113 @@ use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, LdltRef, SymbolicCholesky, SymmetricOrdering,
 };
 use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
-use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
+use faer::sparse::{
+    Argsort, Pair, SparseColMat, SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef,
+};
 use faer::{Par, Side};
 
-/// A symmetric matrix given by its lower-triangle entries (row ≥ col), duplicates summed.
+/// A symmetric matrix assembled from its lower-triangle entries (row ≥ col), duplicates summed.
+///
+/// Entries go into one bucket per column; [`LowerTriplets::compress`] sorts each bucket (a few
+/// dozen entries) and merges duplicates into compressed-column form. This avoids a global sort of
+/// all element contributions, which dominated the pattern construction.
 #[derive(Debug, Default, Clone)]
 pub struct LowerTriplets {
     /// Matrix size.
     pub n: usize,
-    /// (row, col) of each entry.
-    pub index: Vec<Pair<usize, usize>>,
-    /// Value of each entry.
-    pub value: Vec<f64>,
+    columns: Vec<Vec<(u32, f64)>>,
+    /// Compressed form, filled by [`LowerTriplets::compress`]: column pointers.
+    col_ptr: Vec<usize>,
+    /// Row indices, sorted within each column.
+    row_idx: Vec<usize>,
+    /// Values in the same order.
+    values: Vec<f64>,
 }
 
 impl LowerTriplets {
-    /// Empties the list for a matrix of size `n`, keeping the allocations.
+    /// Empties the matrix and sets its size to `n`, keeping the allocations.
     pub fn reset(&mut self, n: usize) {
         self.n = n;
-        self.index.clear();
-        self.value.clear();
+        if self.columns.len() < n {
+            self.columns.resize_with(n, Vec::new);
+        }
+        for c in &mut self.columns[..n] {
+            c.clear();
+        }
     }
 
     /// Adds `value` at (row, col) if it lies in the lower triangle.
     #[inline]
     pub fn add(&mut self, row: usize, col: usize, value: f64) {
         if row >= col {
-            self.index.push(Pair { row, col });
-            self.value.push(value);
+            self.columns[col].push((row as u32, value));
         }
     }
+
+    /// Builds the compressed-column form (lower triangle).
+    fn compress(&mut self) {
+        self.col_ptr.clear();
+        self.row_idx.clear();
+        self.values.clear();
+        self.col_ptr.push(0);
+        for c in &mut self.columns[..self.n] {
+            c.sort_unstable_by_key(|e| e.0);
+            let mut last = u32::MAX;
+            for &(r, v) in c.iter() {
+                if r == last {
+                    *self.values.last_mut().unwrap() += v;
+                } else {
+                    self.row_idx.push(r as usize);
+                    self.values.push(v);
+                    last = r;
+                }
+            }
+            self.col_ptr.push(self.row_idx.len());
+        }
+    }
+
+    /// The matrix as a faer view (after [`LowerTriplets::compress`]).
+    fn view(&self) -> SparseColMatRef<'_, usize, f64> {
+        SparseColMatRef::new(
+            SymbolicSparseColMatRef::new_checked(
+                self.n,
+                self.n,
+                &self.col_ptr,
+                None,
+                &self.row_idx,
+            ),
+            &self.values,
+        )
+    }
+
+    /// Both triangles as triplets (for the LU fallback).
+    fn full_triplets(&self) -> Vec<faer::sparse::Triplet<usize, usize, f64>> {
+        let mut full = Vec::with_capacity(2 * self.values.len());
+        for c in 0..self.n {
+            for k in self.col_ptr[c]..self.col_ptr[c + 1] {
+                let (r, v) = (self.row_idx[k], self.values[k]);
+                full.push(faer::sparse::Triplet::new(r, c, v));
+                if r != c {
+                    full.push(faer::sparse::Triplet::new(c, r, v));
+                }
+            }
+        }
+        full
+    }
+
+    /// Is the compressed pattern the one in `cache`?
+    fn same_pattern(&self, col_ptr: &[usize], row_idx: &[usize]) -> bool {
+        self.col_ptr == col_ptr && self.row_idx == row_idx
+    }
+}
+
+/// LU of a symmetric matrix given by its lower triangle (after compression).
+fn lu_of_lower(m: &LowerTriplets) -> Result<Factor, FactorError> {
+    let mat = SparseColMat::<usize, f64>::try_new_from_triplets(m.n, m.n, &m.full_triplets())
+        .map_err(|e| FactorError(format!("{e:?}")))?;
+    mat.sp_lu()
+        .map(|lu| Factor::Lu(Box::new(lu)))
+        .map_err(|e| FactorError(format!("LU: {e:?}")))
 }
 
 /// A factored matrix ready for repeated solves.
@@ -95,55 +172,37 @@ pub struct SpdSolver {
 }
 
 struct Cached {
-    index: Vec<Pair<usize, usize>>,
-    n: usize,
-    pattern: SymbolicSparseColMat<usize>,
-    argsort: Argsort<usize>,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
     symbolic: SymbolicLlt<usize>,
 }
 
 impl SpdSolver {
     /// Factors the matrix; tries Cholesky, then LU.
-    pub fn factor(&mut self, m: &LowerTriplets) -> Result<Factor, FactorError> {
+    pub fn factor(&mut self, m: &mut LowerTriplets) -> Result<Factor, FactorError> {
         if m.n == 0 {
             return Ok(Factor::Empty);
         }
-        let reuse = matches!(&self.cached, Some(c) if c.n == m.n && c.index == m.index);
+        m.compress();
+        let reuse = matches!(&self.cached, Some(c) if m.same_pattern(&c.col_ptr, &c.row_idx));
         if reuse {
             self.symbolic_reused += 1;
         } else {
-            let (pattern, argsort) = SymbolicSparseColMat::try_new_from_indices(m.n, m.n, &m.index)
-                .map_err(|e| FactorError(format!("{e:?}")))?;
-            let symbolic = SymbolicLlt::try_new(pattern.as_ref(), Side::Lower)
+            let symbolic = SymbolicLlt::try_new(m.view().symbolic(), Side::Lower)
                 .map_err(|e| FactorError(format!("{e:?}")))?;
             self.symbolic_count += 1;
             self.cached = Some(Cached {
-                index: m.index.clone(),
-                n: m.n,
-                pattern,
-                argsort,
+                col_ptr: m.col_ptr.clone(),
+                row_idx: m.row_idx.clone(),
                 symbolic,
             });
         }
         let c = self.cached.as_ref().unwrap();
-        let mat = SparseColMat::new_from_argsort(c.pattern.clone(), &c.argsort, &m.value)
-            .map_err(|e| FactorError(format!("{e:?}")))?;
-        match Llt::try_new_with_symbolic(c.symbolic.clone(), mat.as_ref(), Side::Lower) {
+        match Llt::try_new_with_symbolic(c.symbolic.clone(), m.view(), Side::Lower) {
             Ok(llt) => Ok(Factor::Cholesky(llt)),
             Err(_) => {
                 self.lu_fallbacks += 1;
-                let mut full = Vec::with_capacity(2 * m.value.len());
-                for (p, &v) in m.index.iter().zip(&m.value) {
-                    full.push(faer::sparse::Triplet::new(p.row, p.col, v));
-                    if p.row != p.col {
-                        full.push(faer::sparse::Triplet::new(p.col, p.row, v));
-                    }
-                }
-                let mat = SparseColMat::<usize, f64>::try_new_from_triplets(m.n, m.n, &full)
-                    .map_err(|e| FactorError(format!("{e:?}")))?;
-                mat.sp_lu()
-                    .map(|lu| Factor::Lu(Box::new(lu)))
-                    .map_err(|e| FactorError(format!("neither Cholesky nor LU: {e:?}")))
+                lu_of_lower(m)
             }
         }
     }
@@ -263,27 +322,24 @@ pub struct LdltSolver {
 }
 
 struct CachedLdlt {
-    index: Vec<Pair<usize, usize>>,
-    n: usize,
-    pattern: SymbolicSparseColMat<usize>,
-    argsort: Argsort<usize>,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
     symbolic: std::sync::Arc<SymbolicCholesky<usize>>,
 }
 
 impl LdltSolver {
     /// Factors the matrix given by its lower triangle.
-    pub fn factor(&mut self, m: &LowerTriplets) -> Result<Factor, FactorError> {
+    pub fn factor(&mut self, m: &mut LowerTriplets) -> Result<Factor, FactorError> {
         if m.n == 0 {
             return Ok(Factor::Empty);
         }
-        let reuse = matches!(&self.cached, Some(c) if c.n == m.n && c.index == m.index);
+        m.compress();
+        let reuse = matches!(&self.cached, Some(c) if m.same_pattern(&c.col_ptr, &c.row_idx));
         if reuse {
             self.symbolic_reused += 1;
         } else {
-            let (pattern, argsort) = SymbolicSparseColMat::try_new_from_indices(m.n, m.n, &m.index)
-                .map_err(|e| FactorError(format!("{e:?}")))?;
             let symbolic = factorize_symbolic_cholesky(
-                pattern.as_ref(),
+                m.view().symbolic(),
                 Side::Lower,
                 SymmetricOrdering::Amd,
                 Default::default(),
@@ -291,16 +347,12 @@ impl LdltSolver {
             .map_err(|e| FactorError(format!("{e:?}")))?;
             self.symbolic_count += 1;
             self.cached = Some(CachedLdlt {
-                index: m.index.clone(),
-                n: m.n,
-                pattern,
-                argsort,
+                col_ptr: m.col_ptr.clone(),
+                row_idx: m.row_idx.clone(),
                 symbolic: std::sync::Arc::new(symbolic),
             });
         }
         let c = self.cached.as_ref().unwrap();
-        let mat = SparseColMat::new_from_argsort(c.pattern.clone(), &c.argsort, &m.value)
-            .map_err(|e| FactorError(format!("{e:?}")))?;
         let mut values = vec![0.0; c.symbolic.len_val()];
         let req = c
             .symbolic
@@ -310,7 +362,7 @@ impl LdltSolver {
             .symbolic
             .factorize_numeric_ldlt(
                 &mut values,
-                mat.as_ref(),
+                m.view(),
                 Side::Lower,
                 Default::default(),
                 Par::Seq,
@@ -326,18 +378,7 @@ impl LdltSolver {
             }));
         }
         self.lu_fallbacks += 1;
-        let mut full = Vec::with_capacity(2 * m.value.len());
-        for (p, &v) in m.index.iter().zip(&m.value) {
-            full.push(faer::sparse::Triplet::new(p.row, p.col, v));
-            if p.row != p.col {
-                full.push(faer::sparse::Triplet::new(p.col, p.row, v));
-            }
-        }
-        let mat = SparseColMat::<usize, f64>::try_new_from_triplets(m.n, m.n, &full)
-            .map_err(|e| FactorError(format!("{e:?}")))?;
-        mat.sp_lu()
-            .map(|lu| Factor::Lu(Box::new(lu)))
-            .map_err(|e| FactorError(format!("neither LDLt nor LU: {e:?}")))
+        lu_of_lower(m)
     }
 }
 
@@ -359,7 +400,7 @@ mod tests {
                     m.add(i - 1, i, -1.0); // upper: ignored
                 }
             }
-            let f = solver.factor(&m).unwrap();
+            let f = solver.factor(&mut m).unwrap();
             let x_true: Vec<f64> = (0..n).map(|i| (i as f64 * 0.1).sin()).collect();
             let mut b: Vec<f64> = (0..n)
                 .map(|i| {

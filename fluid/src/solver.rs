@@ -204,13 +204,14 @@ impl FluidSolver {
             dt,
             &mut self.scratch.hp,
         );
-        let hp = self.pressure_solver.factor(&self.scratch.hp).map_err(|e| {
-            FluidError::Factorization {
+        let hp = self
+            .pressure_solver
+            .factor(&mut self.scratch.hp)
+            .map_err(|e| FluidError::Factorization {
                 matrix: "H_p",
                 t: 0.0,
                 detail: e.0,
-            }
-        })?;
+            })?;
         let mut rhs = vec![0.0; dofs.n_pressure];
         assembly::pressure_rhs(
             &self.mesh,
@@ -533,20 +534,22 @@ impl FluidSolver {
                 );
                 self.times.assemble += ta.elapsed().as_secs_f64();
                 let ts = Instant::now();
-                let hv = self.velocity_solver.factor(&self.scratch.hv).map_err(|e| {
-                    FluidError::Factorization {
+                let hv = self
+                    .velocity_solver
+                    .factor(&mut self.scratch.hv)
+                    .map_err(|e| FluidError::Factorization {
                         matrix: "H_v",
                         t,
                         detail: e.0,
-                    }
-                })?;
-                let hp = self.pressure_solver.factor(&self.scratch.hp).map_err(|e| {
-                    FluidError::Factorization {
+                    })?;
+                let hp = self
+                    .pressure_solver
+                    .factor(&mut self.scratch.hp)
+                    .map_err(|e| FluidError::Factorization {
                         matrix: "H_p",
                         t,
                         detail: e.0,
-                    }
-                })?;
+                    })?;
                 self.times.solve += ts.elapsed().as_secs_f64();
                 IterationFactors::Staggered { hv, hp }
             }
@@ -588,7 +591,7 @@ impl FluidSolver {
                     );
                     self.times.assemble += ta.elapsed().as_secs_f64();
                     let ts = Instant::now();
-                    let a = self.coupled_solver.factor(&self.scratch.coupled);
+                    let a = self.coupled_solver.factor(&mut self.scratch.coupled);
                     self.times.solve += ts.elapsed().as_secs_f64();
                     a
                 }
