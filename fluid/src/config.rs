@@ -164,6 +164,10 @@ pub struct RemeshParams {
     /// when no node moved more than this (× h) since the mesh was built and node management has
     /// nothing to do; 0 remeshes every step.
     pub skip_displacement: f64,
+    /// A dry wall segment is wetted (a triangle of two wall nodes and a free-surface fluid node
+    /// becomes fluid) only when the fluid node is within this distance (× h) of it; 0 wets any
+    /// segment the alpha shape reaches.
+    pub wetting_distance: f64,
 }
 
 impl Default for RemeshParams {
@@ -174,6 +178,7 @@ impl Default for RemeshParams {
             wall_distance: 0.3,
             insert_radius: 0.9,
             skip_displacement: 1e-3,
+            wetting_distance: 0.5,
         }
     }
 }
@@ -263,6 +268,7 @@ impl FluidConfig {
         non_negative("fluid.remesh.wall_distance", m.wall_distance)?;
         positive("fluid.remesh.insert_radius", m.insert_radius)?;
         non_negative("fluid.remesh.skip_displacement", m.skip_displacement)?;
+        non_negative("fluid.remesh.wetting_distance", m.wetting_distance)?;
         if m.insert_radius >= m.alpha {
             return bad(
                 "remesh.insert_radius",

@@ -158,7 +158,7 @@ impl FluidSolver {
             viscosity: cfg.viscosity,
             bulk_modulus: cfg.bulk_modulus(),
         };
-        let mesh = Mesh::build(&nodes, cfg.spacing, cfg.remesh.alpha, up(gravity));
+        let mesh = Mesh::build(&nodes, cfg.spacing, cfg.remesh.alpha, up(gravity), None);
         let initial = cfg.initial_pressure;
         let mut solver = Self {
             material,
@@ -334,7 +334,12 @@ impl FluidSolver {
         if !unchanged {
             self.nodes.retain(&keep);
         }
-        self.mesh = Mesh::build(&self.nodes, h, params.alpha, up(self.gravity));
+        let wetted = std::mem::take(&mut self.mesh.wetted);
+        let wetting = (params.wetting_distance > 0.0).then_some(crate::mesh::Wetting {
+            previously_wetted: &wetted,
+            distance: params.wetting_distance * h,
+        });
+        self.mesh = Mesh::build(&self.nodes, h, params.alpha, up(self.gravity), wetting);
         if node_management::insert_in_large_triangles(
             &mut self.nodes,
             &self.mesh,
@@ -342,7 +347,7 @@ impl FluidSolver {
             &params,
             &mut changes,
         ) {
-            self.mesh = Mesh::build(&self.nodes, h, params.alpha, up(self.gravity));
+            self.mesh = Mesh::build(&self.nodes, h, params.alpha, up(self.gravity), wetting);
         }
         self.mesh_positions.clone_from(&self.nodes.x);
         changes

@@ -12,6 +12,14 @@
 //! not at the wall's fluid side, so fluid does not wet a lid or an overhang from below (its wall
 //! triangles are dropped and the node is eventually removed at `remesh.wall_distance`).
 //!
+//! Wetting (`remesh.wetting_distance`): the triangles of two wall nodes and a fluid node have a
+//! fixed base, so their incompressibility holds the fluid node's height: the bottom layer of a
+//! spreading flow cannot thin below about one spacing, and each time the front tip passes a floor
+//! node the next alpha shape would add a new such triangle (about h·y/2 of volume from nowhere;
+//! measured as the main volume gain of the dam break). A floor-like wall segment (within 45° of
+//! horizontal) that was dry in the previous mesh is therefore wetted only by a free-surface fluid
+//! node within `wetting_distance · h` of it.
+//!
 //! Conversely, a triangle of three wall nodes is fluid when it shares an edge that is not a wall
 //! segment with a fluid triangle: it fills a concave corner of the container (the corner square
 //! of a tank splits into two triangles either way; without this rule which half is fluid is
@@ -29,6 +37,7 @@ pub fn fluid_triangles(
     triangles: &[[u32; 3]],
     max_radius: f64,
     up: Option<Vec2>,
+    wetting: Option<super::Wetting>,
 ) -> Vec<[u32; 3]> {
     let x = &nodes.x;
     let min_area = 1e-10 * max_radius * max_radius;
@@ -56,7 +65,7 @@ pub fn fluid_triangles(
     let tol = 1e-9 * max_radius;
     let mut fluid: Vec<[u32; 3]> = alpha
         .into_iter()
-        .filter(|t| wall_contact_is_wetted(nodes, &surface, t, up, tol))
+        .filter(|t| wall_contact_is_wetted(nodes, &surface, t, up, tol, wetting))
         .collect();
     fill_wall_corners(nodes, triangles, max_radius, &mut fluid);
     fluid
@@ -113,6 +122,7 @@ fn wall_contact_is_wetted(
     t: &[u32; 3],
     up: Vec2,
     tol: f64,
+    wetting: Option<super::Wetting>,
 ) -> bool {
     let x = &nodes.x;
     let idx = t.map(|i| i as usize);
@@ -133,7 +143,21 @@ fn wall_contact_is_wetted(
     match (fluid.as_slice(), walls.as_slice()) {
         ([f], [w0, w1]) => {
             let mid = 0.5 * (x[*w0] + x[*w1]);
-            projects_within(x[*f], x[*w0], x[*w1]) && (x[*f] - mid).dot(&up) > tol
+            let edge = ((*w0).min(*w1) as u32, (*w0).max(*w1) as u32);
+            let floor_like =
+                ((x[*w1] - x[*w0]).normalize().dot(&up)).abs() < std::f64::consts::FRAC_1_SQRT_2;
+            let dry_and_far = floor_like
+                && wetting.is_some_and(|w| {
+                    w.previously_wetted.binary_search(&edge).is_err()
+                        && crate::nodes::WallSegment {
+                            a: x[*w0],
+                            b: x[*w1],
+                            wall: 0,
+                        }
+                        .distance(x[*f])
+                            > w.distance
+                });
+            projects_within(x[*f], x[*w0], x[*w1]) && (x[*f] - mid).dot(&up) > tol && !dry_and_far
         }
         ([f0, f1], [w]) => projects_within(x[*w], x[*f0], x[*f1]),
         _ => true,
@@ -223,7 +247,7 @@ mod tests {
     #[test]
     fn wall_spike_above_a_free_surface_is_not_fluid() {
         let n = corner_tank();
-        let m = Mesh::build(&n, 1.0, 1.2, UP);
+        let m = Mesh::build(&n, 1.0, 1.2, UP, None);
         for e in &m.elements {
             let c = e.iter().map(|&i| n.x[i as usize]).sum::<Vec2>() / 3.0;
             assert!(
@@ -240,11 +264,33 @@ mod tests {
         for eps in [1e-9, -1e-9] {
             let mut n = corner_tank();
             n.x[4].y += eps; // floor node (1, 0)
-            let m = Mesh::build(&n, 1.0, 1.2, UP);
+            let m = Mesh::build(&n, 1.0, 1.2, UP, None);
             assert!(
                 (m.volume(&n.x) - 6.0).abs() < 1e-6,
                 "volume {} with eps {eps}",
                 m.volume(&n.x)
+            );
+        }
+    }
+
+    #[test]
+    fn a_dry_floor_segment_is_wetted_only_by_a_close_surface_node() {
+        use crate::mesh::Wetting;
+        // Floor 0, 1, 2; a fluid node over segment (1, 2) at height y; segment (0, 1) was wet.
+        for (y, wetted) in [(0.8, false), (0.4, true)] {
+            let mut n = Nodes::default();
+            wall(&mut n, &[(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)]);
+            fluid(&mut n, 1.5, y);
+            let previously_wetted = [(0u32, 1u32)];
+            let wetting = Wetting {
+                previously_wetted: &previously_wetted,
+                distance: 0.5,
+            };
+            let m = Mesh::build(&n, 1.0, 1.2, UP, Some(wetting));
+            assert_eq!(
+                m.wetted.contains(&(1, 2)),
+                wetted,
+                "fluid node at height {y}"
             );
         }
     }
@@ -256,7 +302,7 @@ mod tests {
         let mut n = Nodes::default();
         wall(&mut n, &[(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)]);
         fluid(&mut n, 0.4, 0.8);
-        let m = Mesh::build(&n, 1.0, 1.2, UP);
+        let m = Mesh::build(&n, 1.0, 1.2, UP, None);
         assert_eq!(m.elements.len(), 1);
         assert!((m.volume(&n.x) - 0.4).abs() < 1e-12);
     }

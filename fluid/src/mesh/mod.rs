@@ -32,14 +32,33 @@ pub struct Mesh {
     pub in_mesh: Vec<bool>,
     /// Per node: is it on the free surface?
     pub on_surface: Vec<bool>,
+    /// Wall segments (pairs of neighbouring wall nodes, sorted) that are edges of fluid elements:
+    /// the wetted part of the walls.
+    pub wetted: Vec<(u32, u32)>,
+}
+
+/// How a dry wall segment becomes wetted: only when a free-surface fluid node comes within
+/// `distance` of it (see [`alpha_shape`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Wetting<'a> {
+    /// Wall segments wetted in the previous mesh.
+    pub previously_wetted: &'a [(u32, u32)],
+    /// Largest distance, m, of a free-surface node from a dry wall segment that wets it.
+    pub distance: f64,
 }
 
 impl Mesh {
     /// Builds the mesh of the cloud: Delaunay, then the alpha shape (`up` is the unit vector
     /// against gravity, if any).
-    pub fn build(nodes: &Nodes, h: f64, alpha: f64, up: Option<Vec2>) -> Mesh {
+    pub fn build(
+        nodes: &Nodes,
+        h: f64,
+        alpha: f64,
+        up: Option<Vec2>,
+        wetting: Option<Wetting>,
+    ) -> Mesh {
         let triangles = delaunay::triangulate(&nodes.x);
-        let elements = alpha_shape::fluid_triangles(nodes, &triangles, alpha * h, up);
+        let elements = alpha_shape::fluid_triangles(nodes, &triangles, alpha * h, up, wetting);
         Mesh::from_elements(nodes, elements)
     }
 
@@ -57,11 +76,20 @@ impl Mesh {
             on_surface[s.a as usize] = true;
             on_surface[s.b as usize] = true;
         }
+        let mut wetted: Vec<(u32, u32)> = elements
+            .iter()
+            .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+            .filter(|&(a, b)| nodes.is_wall_edge(a, b))
+            .map(|(a, b)| (a.min(b), a.max(b)))
+            .collect();
+        wetted.sort_unstable();
+        wetted.dedup();
         Mesh {
             elements,
             free_surface,
             in_mesh,
             on_surface,
+            wetted,
         }
     }
 
