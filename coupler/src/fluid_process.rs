@@ -82,6 +82,8 @@ fn run_inner(
     output_seconds += write_frame(&solver, &mut frames)?;
 
     let t_end = scene.time.end;
+    let reference_time = scene.time.volume_reference.unwrap_or(t_end);
+    summary.fluid_volume.reference_time = reference_time;
     let interval = scene.time.output_interval;
     let mut next_frame = if interval > 0.0 {
         interval
@@ -103,10 +105,16 @@ fn run_inner(
             summary.remesh_skipped_steps += usize::from(r.changes.skipped);
             let vs = &mut summary.fluid_volume;
             let remesh = (r.volume_after_remesh - r.volume_before_remesh) / v0;
-            vs.max_remesh_relative_change = vs.max_remesh_relative_change.max(remesh.abs());
+            if remesh.abs() > vs.max_remesh_relative_change {
+                vs.max_remesh_relative_change = remesh.abs();
+                vs.max_remesh_change_time = solver.t;
+            }
             vs.remesh_relative_change_total += remesh;
             vs.solve_relative_change_total += (r.volume - r.volume_after_remesh) / v0;
             vs.max_relative_change = vs.max_relative_change.max(((r.volume - v0) / v0).abs());
+            if solver.t <= reference_time * (1.0 + 1e-12) {
+                vs.max_relative_change_to_reference_time = vs.max_relative_change;
+            }
             let ns = &mut summary.nodes;
             ns.inserted += r.changes.inserted;
             ns.removed_close += r.changes.removed_close;

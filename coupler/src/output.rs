@@ -155,6 +155,12 @@ pub struct VolumeStats {
     pub max_relative_change: f64,
     /// Largest relative volume change caused by one remesh (node management + alpha shape).
     pub max_remesh_relative_change: f64,
+    /// Time of the step with that largest remesh change, s.
+    pub max_remesh_change_time: f64,
+    /// Largest |V(t) − V(0)| / V(0) up to `reference_time`.
+    pub max_relative_change_to_reference_time: f64,
+    /// The time of the scene's `[time] volume_reference` (default: the end), s.
+    pub reference_time: f64,
     /// Sum of the relative changes caused by remeshing.
     pub remesh_relative_change_total: f64,
     /// Sum of the relative changes during the solves (the discrete mass balance).

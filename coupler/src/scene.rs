@@ -47,6 +47,10 @@ pub struct TimeConfig {
     /// Interval between VTK frames, s (0 writes only the first and last frame).
     #[serde(default)]
     pub output_interval: f64,
+    /// `summary.json` also reports the largest volume change up to this time, s (for a check
+    /// that has its own horizon, e.g. T = 8 of the dam break). Default: the end time.
+    #[serde(default)]
+    pub volume_reference: Option<f64>,
 }
 
 impl Scene {
@@ -89,6 +93,9 @@ impl Scene {
             }
         }
         fluid::config::positive("time.end", self.time.end)?;
+        if let Some(t) = self.time.volume_reference {
+            fluid::config::positive("time.volume_reference", t)?;
+        }
         let oi = self.time.output_interval;
         if !(oi.is_finite() && oi >= 0.0) {
             bail!("invalid scene field `time.output_interval`: must be a non-negative number, got {oi}");
