@@ -2,9 +2,7 @@
 //! and reports progress to the supervising coupler on standard output, one line per step:
 //! `progress <t> <step> <dt> <iterations>`, then `done`.
 
-use crate::output::{
-    self, IterationStats, NodeStats, PhaseSeconds, Row, Series, SolverStats, Summary, VolumeStats,
-};
+use crate::output::{self, IterationStats, PhaseSeconds, Row, Series, SolverStats, Summary};
 use crate::scene::Scene;
 use anyhow::{Context, Result};
 use fluid::FluidSolver;
@@ -40,30 +38,8 @@ fn run_inner(
     let mut solver = FluidSolver::new(cfg, &scene.walls, scene.gravity)?;
     let names: Vec<&str> = scene.probes.iter().map(|p| p.name()).collect();
     let mut series = Series::create(out, &names)?;
-    let mut summary = Summary {
-        scene: scene.name().to_string(),
-        status: "running".into(),
-        error: None,
-        run_id: run_id.to_string(),
-        dimension: 2,
-        steps: 0,
-        t_end: 0.0,
-        wall_seconds: 0.0,
-        microseconds_per_step_per_node: 0.0,
-        phase_seconds: PhaseSeconds::default(),
-        newton_iterations: IterationStats::default(),
-        unconverged_steps: 0,
-        rejected_attempts: 0,
-        remesh_skipped_steps: 0,
-        fluid_volume: VolumeStats::default(),
-        nodes: NodeStats {
-            initial: solver.nodes.len(),
-            ..Default::default()
-        },
-        linear_solver: SolverStats::default(),
-        particle_count: 0,
-        probes: serde_json::Map::new(),
-    };
+    let mut summary = Summary::new(scene.name(), run_id);
+    summary.nodes.initial = solver.nodes.len();
     let v0 = solver.volume();
     summary.fluid_volume.initial = v0;
     let frames_dir = out.join("vtk");

@@ -203,9 +203,18 @@ impl Summary {
     /// The summary of a run that stopped before its first step.
     pub fn failed(scene: &str, run_id: &str, error: String) -> Summary {
         Summary {
-            scene: scene.to_string(),
             status: "failed".into(),
             error: Some(error),
+            ..Summary::new(scene, run_id)
+        }
+    }
+
+    /// The summary of a run that is starting: everything zero, status `"running"`.
+    pub fn new(scene: &str, run_id: &str) -> Summary {
+        Summary {
+            scene: scene.to_string(),
+            status: "running".into(),
+            error: None,
             run_id: run_id.to_string(),
             dimension: 2,
             steps: 0,

@@ -121,6 +121,65 @@ impl LowerTriplets {
     }
 }
 
+/// Something a matrix can be assembled into: entries at (row, col), duplicates summed.
+pub trait MatrixBuilder {
+    /// Empties the matrix and sets its size to `n`.
+    fn reset(&mut self, n: usize);
+    /// Adds `value` at (row, col).
+    fn add(&mut self, row: usize, col: usize, value: f64);
+}
+
+impl MatrixBuilder for LowerTriplets {
+    fn reset(&mut self, n: usize) {
+        LowerTriplets::reset(self, n)
+    }
+    fn add(&mut self, row: usize, col: usize, value: f64) {
+        LowerTriplets::add(self, row, col, value)
+    }
+}
+
+impl MatrixBuilder for Triplets {
+    fn reset(&mut self, n: usize) {
+        Triplets::reset(self, n)
+    }
+    fn add(&mut self, row: usize, col: usize, value: f64) {
+        Triplets::add(self, row, col, value)
+    }
+}
+
+/// A symbolic analysis kept with the pattern it was made for.
+struct PatternCache<S> {
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    symbolic: S,
+}
+
+/// The symbolic analysis of `m`'s pattern (compressed), from `cache` when the pattern is the
+/// cached one, else from `analyse` (and then cached). Counts analyses and reuses.
+fn symbolic_for<S: Clone>(
+    cache: &mut Option<PatternCache<S>>,
+    m: &LowerTriplets,
+    analysed: &mut usize,
+    reused: &mut usize,
+    analyse: impl FnOnce(SymbolicSparseColMatRef<'_, usize>) -> Result<S, FactorError>,
+) -> Result<S, FactorError> {
+    if let Some(c) = cache
+        .as_ref()
+        .filter(|c| m.same_pattern(&c.col_ptr, &c.row_idx))
+    {
+        *reused += 1;
+        return Ok(c.symbolic.clone());
+    }
+    let symbolic = analyse(m.view().symbolic())?;
+    *analysed += 1;
+    *cache = Some(PatternCache {
+        col_ptr: m.col_ptr.clone(),
+        row_idx: m.row_idx.clone(),
+        symbolic: symbolic.clone(),
+    });
+    Ok(symbolic)
+}
+
 /// LU of a symmetric matrix given by its lower triangle (after compression).
 fn lu_of_lower(m: &LowerTriplets) -> Result<Factor, FactorError> {
     let mat = SparseColMat::<usize, f64>::try_new_from_triplets(m.n, m.n, &m.full_triplets())
@@ -162,19 +221,13 @@ pub struct FactorError(pub String);
 /// Factors SPD matrices, reusing the pattern and symbolic analysis while they do not change.
 #[derive(Default)]
 pub struct SpdSolver {
-    cached: Option<Cached>,
+    cached: Option<PatternCache<SymbolicLlt<usize>>>,
     /// Number of symbolic analyses done.
     pub symbolic_count: usize,
     /// Number of symbolic analyses skipped because the pattern was unchanged.
     pub symbolic_reused: usize,
     /// Number of LU fallbacks.
     pub lu_fallbacks: usize,
-}
-
-struct Cached {
-    col_ptr: Vec<usize>,
-    row_idx: Vec<usize>,
-    symbolic: SymbolicLlt<usize>,
 }
 
 impl SpdSolver {
@@ -184,21 +237,14 @@ impl SpdSolver {
             return Ok(Factor::Empty);
         }
         m.compress();
-        let reuse = matches!(&self.cached, Some(c) if m.same_pattern(&c.col_ptr, &c.row_idx));
-        if reuse {
-            self.symbolic_reused += 1;
-        } else {
-            let symbolic = SymbolicLlt::try_new(m.view().symbolic(), Side::Lower)
-                .map_err(|e| FactorError(format!("{e:?}")))?;
-            self.symbolic_count += 1;
-            self.cached = Some(Cached {
-                col_ptr: m.col_ptr.clone(),
-                row_idx: m.row_idx.clone(),
-                symbolic,
-            });
-        }
-        let c = self.cached.as_ref().unwrap();
-        match Llt::try_new_with_symbolic(c.symbolic.clone(), m.view(), Side::Lower) {
+        let symbolic = symbolic_for(
+            &mut self.cached,
+            m,
+            &mut self.symbolic_count,
+            &mut self.symbolic_reused,
+            |p| SymbolicLlt::try_new(p, Side::Lower).map_err(|e| FactorError(format!("{e:?}"))),
+        )?;
+        match Llt::try_new_with_symbolic(symbolic, m.view(), Side::Lower) {
             Ok(llt) => Ok(Factor::Cholesky(llt)),
             Err(_) => {
                 self.lu_fallbacks += 1;
@@ -312,19 +358,13 @@ impl Ldlt {
 /// not to be quasi-definite (counted).
 #[derive(Default)]
 pub struct LdltSolver {
-    cached: Option<CachedLdlt>,
+    cached: Option<PatternCache<std::sync::Arc<SymbolicCholesky<usize>>>>,
     /// Number of symbolic analyses done.
     pub symbolic_count: usize,
     /// Number of symbolic analyses skipped because the pattern was unchanged.
     pub symbolic_reused: usize,
     /// Number of LU fallbacks.
     pub lu_fallbacks: usize,
-}
-
-struct CachedLdlt {
-    col_ptr: Vec<usize>,
-    row_idx: Vec<usize>,
-    symbolic: std::sync::Arc<SymbolicCholesky<usize>>,
 }
 
 impl LdltSolver {
@@ -334,32 +374,26 @@ impl LdltSolver {
             return Ok(Factor::Empty);
         }
         m.compress();
-        let reuse = matches!(&self.cached, Some(c) if m.same_pattern(&c.col_ptr, &c.row_idx));
-        if reuse {
-            self.symbolic_reused += 1;
-        } else {
-            let symbolic = factorize_symbolic_cholesky(
-                m.view().symbolic(),
-                Side::Lower,
-                SymmetricOrdering::Amd,
-                Default::default(),
-            )
-            .map_err(|e| FactorError(format!("{e:?}")))?;
-            self.symbolic_count += 1;
-            self.cached = Some(CachedLdlt {
-                col_ptr: m.col_ptr.clone(),
-                row_idx: m.row_idx.clone(),
-                symbolic: std::sync::Arc::new(symbolic),
-            });
-        }
-        let c = self.cached.as_ref().unwrap();
-        let mut values = vec![0.0; c.symbolic.len_val()];
-        let req = c
-            .symbolic
-            .factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default());
+        let symbolic = symbolic_for(
+            &mut self.cached,
+            m,
+            &mut self.symbolic_count,
+            &mut self.symbolic_reused,
+            |p| {
+                factorize_symbolic_cholesky(
+                    p,
+                    Side::Lower,
+                    SymmetricOrdering::Amd,
+                    Default::default(),
+                )
+                .map(std::sync::Arc::new)
+                .map_err(|e| FactorError(format!("{e:?}")))
+            },
+        )?;
+        let mut values = vec![0.0; symbolic.len_val()];
+        let req = symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default());
         let mut mem = MemBuffer::new(req);
-        let ok = c
-            .symbolic
+        let ok = symbolic
             .factorize_numeric_ldlt(
                 &mut values,
                 m.view(),
@@ -372,10 +406,7 @@ impl LdltSolver {
             .is_ok()
             && values.iter().all(|v| v.is_finite());
         if ok {
-            return Ok(Factor::Ldlt(Ldlt {
-                symbolic: c.symbolic.clone(),
-                values,
-            }));
+            return Ok(Factor::Ldlt(Ldlt { symbolic, values }));
         }
         self.lu_fallbacks += 1;
         lu_of_lower(m)

@@ -43,7 +43,9 @@ use crate::config::{FluidConfig, WallConfig};
 use crate::config::{MassBalance, Scheme};
 use crate::error::FluidError;
 use crate::fic::assembly::{self, DofMap, IterationState, Material, StepGeometry, NONE};
-use crate::linear::{Factor, LdltSolver, LowerTriplets, LuSolver, SpdSolver, Triplets};
+use crate::linear::{
+    Factor, LdltSolver, LowerTriplets, LuSolver, MatrixBuilder, SpdSolver, Triplets,
+};
 use crate::mesh::node_management::{self, NodeChanges};
 use crate::mesh::{signed_area, Mesh};
 use crate::nodes::{self, Nodes, Vec2, WallSegment};
@@ -561,10 +563,10 @@ impl FluidSolver {
             Scheme::Monolithic => {
                 let scale = self.pressure_row_scale();
                 let fs = self.cfg.solver.free_surface_terms;
+                let n = dofs.n_velocity + dofs.n_pressure;
                 let (mesh, sc) = (&self.mesh, &mut self.scratch);
-                let a = if fs {
-                    // Non-symmetric with the free-surface terms: sparse LU.
-                    sc.coupled_full.reset(dofs.n_velocity + dofs.n_pressure);
+                let fill = |out: &mut dyn MatrixBuilder| {
+                    out.reset(n);
                     assembly::coupled_matrix_entries(
                         mesh,
                         &sc.x_old,
@@ -573,34 +575,26 @@ impl FluidSolver {
                         &mat,
                         dt,
                         scale,
-                        true,
-                        |r, c, v| sc.coupled_full.add(r, c, v),
+                        fs,
+                        |r, c, v| out.add(r, c, v),
                     );
-                    self.times.assemble += ta.elapsed().as_secs_f64();
-                    let ts = Instant::now();
-                    let a = self.coupled_lu.factor(&self.scratch.coupled_full);
-                    self.times.solve += ts.elapsed().as_secs_f64();
-                    a
+                };
+                // Symmetric quasi-definite → LDLᵀ; with the free-surface terms it is not
+                // symmetric → LU.
+                if fs {
+                    fill(&mut sc.coupled_full);
                 } else {
-                    sc.coupled.reset(dofs.n_velocity + dofs.n_pressure);
-                    assembly::coupled_matrix_entries(
-                        mesh,
-                        &sc.x_old,
-                        geo,
-                        dofs,
-                        &mat,
-                        dt,
-                        scale,
-                        false,
-                        |r, c, v| sc.coupled.add(r, c, v),
-                    );
-                    self.times.assemble += ta.elapsed().as_secs_f64();
-                    let ts = Instant::now();
-                    let a = self.coupled_solver.factor(&mut self.scratch.coupled);
-                    self.times.solve += ts.elapsed().as_secs_f64();
-                    a
+                    fill(&mut sc.coupled);
                 }
-                .map_err(|e| FluidError::Factorization {
+                self.times.assemble += ta.elapsed().as_secs_f64();
+                let ts = Instant::now();
+                let a = if fs {
+                    self.coupled_lu.factor(&self.scratch.coupled_full)
+                } else {
+                    self.coupled_solver.factor(&mut self.scratch.coupled)
+                };
+                self.times.solve += ts.elapsed().as_secs_f64();
+                let a = a.map_err(|e| FluidError::Factorization {
                     matrix: "[M0/dt+K, Q; Qt, -H_p]",
                     t,
                     detail: e.0,
