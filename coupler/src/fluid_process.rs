@@ -161,15 +161,11 @@ fn run_inner(
         exchange: 0.0,
         output: output_seconds,
     };
-    let (vs, ps, cs) = (
-        &solver.velocity_solver,
-        &solver.pressure_solver,
-        &solver.coupled_solver,
-    );
+    let fs = solver.factor_stats();
     summary.linear_solver = SolverStats {
-        symbolic_analyses: vs.symbolic_count + ps.symbolic_count + cs.symbolic_count,
-        symbolic_reused: vs.symbolic_reused + ps.symbolic_reused + cs.symbolic_reused,
-        lu_fallbacks: vs.lu_fallbacks + ps.lu_fallbacks + cs.lu_fallbacks,
+        symbolic_analyses: fs.symbolic_count,
+        symbolic_reused: fs.symbolic_reused,
+        lu_fallbacks: fs.lu_fallbacks,
     };
     for p in &scene.probes {
         let v = p.evaluate(&solver.nodes, &solver.mesh);

@@ -147,6 +147,28 @@ impl MatrixBuilder for Triplets {
     }
 }
 
+/// Counts of a solver's work, for `summary.json`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FactorStats {
+    /// Symbolic analyses done.
+    pub symbolic_count: usize,
+    /// Symbolic analyses skipped because the pattern was unchanged.
+    pub symbolic_reused: usize,
+    /// Factorizations that fell back to LU.
+    pub lu_fallbacks: usize,
+}
+
+impl std::ops::Add for FactorStats {
+    type Output = FactorStats;
+    fn add(self, o: FactorStats) -> FactorStats {
+        FactorStats {
+            symbolic_count: self.symbolic_count + o.symbolic_count,
+            symbolic_reused: self.symbolic_reused + o.symbolic_reused,
+            lu_fallbacks: self.lu_fallbacks + o.lu_fallbacks,
+        }
+    }
+}
+
 /// A symbolic analysis kept with the pattern it was made for.
 struct PatternCache<S> {
     col_ptr: Vec<usize>,
@@ -159,19 +181,18 @@ struct PatternCache<S> {
 fn symbolic_for<S: Clone>(
     cache: &mut Option<PatternCache<S>>,
     m: &LowerTriplets,
-    analysed: &mut usize,
-    reused: &mut usize,
+    stats: &mut FactorStats,
     analyse: impl FnOnce(SymbolicSparseColMatRef<'_, usize>) -> Result<S, FactorError>,
 ) -> Result<S, FactorError> {
     if let Some(c) = cache
         .as_ref()
         .filter(|c| m.same_pattern(&c.col_ptr, &c.row_idx))
     {
-        *reused += 1;
+        stats.symbolic_reused += 1;
         return Ok(c.symbolic.clone());
     }
     let symbolic = analyse(m.view().symbolic())?;
-    *analysed += 1;
+    stats.symbolic_count += 1;
     *cache = Some(PatternCache {
         col_ptr: m.col_ptr.clone(),
         row_idx: m.row_idx.clone(),
@@ -222,12 +243,8 @@ pub struct FactorError(pub String);
 #[derive(Default)]
 pub struct SpdSolver {
     cached: Option<PatternCache<SymbolicLlt<usize>>>,
-    /// Number of symbolic analyses done.
-    pub symbolic_count: usize,
-    /// Number of symbolic analyses skipped because the pattern was unchanged.
-    pub symbolic_reused: usize,
-    /// Number of LU fallbacks.
-    pub lu_fallbacks: usize,
+    /// What the solver did so far.
+    pub stats: FactorStats,
 }
 
 impl SpdSolver {
@@ -237,17 +254,13 @@ impl SpdSolver {
             return Ok(Factor::Empty);
         }
         m.compress();
-        let symbolic = symbolic_for(
-            &mut self.cached,
-            m,
-            &mut self.symbolic_count,
-            &mut self.symbolic_reused,
-            |p| SymbolicLlt::try_new(p, Side::Lower).map_err(|e| FactorError(format!("{e:?}"))),
-        )?;
+        let symbolic = symbolic_for(&mut self.cached, m, &mut self.stats, |p| {
+            SymbolicLlt::try_new(p, Side::Lower).map_err(|e| FactorError(format!("{e:?}")))
+        })?;
         match Llt::try_new_with_symbolic(symbolic, m.view(), Side::Lower) {
             Ok(llt) => Ok(Factor::Cholesky(llt)),
             Err(_) => {
-                self.lu_fallbacks += 1;
+                self.stats.lu_fallbacks += 1;
                 lu_of_lower(m)
             }
         }
@@ -286,10 +299,8 @@ impl Triplets {
 #[derive(Default)]
 pub struct LuSolver {
     cached: Option<CachedLu>,
-    /// Number of symbolic analyses done.
-    pub symbolic_count: usize,
-    /// Number of symbolic analyses skipped because the pattern was unchanged.
-    pub symbolic_reused: usize,
+    /// What the solver did so far.
+    pub stats: FactorStats,
 }
 
 struct CachedLu {
@@ -308,13 +319,13 @@ impl LuSolver {
         }
         let reuse = matches!(&self.cached, Some(c) if c.n == m.n && c.index == m.index);
         if reuse {
-            self.symbolic_reused += 1;
+            self.stats.symbolic_reused += 1;
         } else {
             let (pattern, argsort) = SymbolicSparseColMat::try_new_from_indices(m.n, m.n, &m.index)
                 .map_err(|e| FactorError(format!("{e:?}")))?;
             let symbolic =
                 SymbolicLu::try_new(pattern.as_ref()).map_err(|e| FactorError(format!("{e:?}")))?;
-            self.symbolic_count += 1;
+            self.stats.symbolic_count += 1;
             self.cached = Some(CachedLu {
                 index: m.index.clone(),
                 n: m.n,
@@ -359,12 +370,8 @@ impl Ldlt {
 #[derive(Default)]
 pub struct LdltSolver {
     cached: Option<PatternCache<std::sync::Arc<SymbolicCholesky<usize>>>>,
-    /// Number of symbolic analyses done.
-    pub symbolic_count: usize,
-    /// Number of symbolic analyses skipped because the pattern was unchanged.
-    pub symbolic_reused: usize,
-    /// Number of LU fallbacks.
-    pub lu_fallbacks: usize,
+    /// What the solver did so far.
+    pub stats: FactorStats,
 }
 
 impl LdltSolver {
@@ -374,22 +381,11 @@ impl LdltSolver {
             return Ok(Factor::Empty);
         }
         m.compress();
-        let symbolic = symbolic_for(
-            &mut self.cached,
-            m,
-            &mut self.symbolic_count,
-            &mut self.symbolic_reused,
-            |p| {
-                factorize_symbolic_cholesky(
-                    p,
-                    Side::Lower,
-                    SymmetricOrdering::Amd,
-                    Default::default(),
-                )
+        let symbolic = symbolic_for(&mut self.cached, m, &mut self.stats, |p| {
+            factorize_symbolic_cholesky(p, Side::Lower, SymmetricOrdering::Amd, Default::default())
                 .map(std::sync::Arc::new)
                 .map_err(|e| FactorError(format!("{e:?}")))
-            },
-        )?;
+        })?;
         let mut values = vec![0.0; symbolic.len_val()];
         let req = symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default());
         let mut mem = MemBuffer::new(req);
@@ -408,7 +404,7 @@ impl LdltSolver {
         if ok {
             return Ok(Factor::Ldlt(Ldlt { symbolic, values }));
         }
-        self.lu_fallbacks += 1;
+        self.stats.lu_fallbacks += 1;
         lu_of_lower(m)
     }
 }
@@ -450,8 +446,8 @@ mod tests {
                 assert!((b[i] - x_true[i]).abs() < 1e-12);
             }
         }
-        assert_eq!(solver.symbolic_count, 1);
-        assert_eq!(solver.symbolic_reused, 1);
-        assert_eq!(solver.lu_fallbacks, 0);
+        assert_eq!(solver.stats.symbolic_count, 1);
+        assert_eq!(solver.stats.symbolic_reused, 1);
+        assert_eq!(solver.stats.lu_fallbacks, 0);
     }
 }

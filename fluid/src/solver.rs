@@ -238,6 +238,14 @@ impl FluidSolver {
         &self.scratch.x_old
     }
 
+    /// The sparse solvers' counts, summed.
+    pub fn factor_stats(&self) -> crate::linear::FactorStats {
+        self.velocity_solver.stats
+            + self.pressure_solver.stats
+            + self.coupled_solver.stats
+            + self.coupled_lu.stats
+    }
+
     /// Fluid volume of the current mesh at the current positions, m².
     pub fn volume(&self) -> f64 {
         self.mesh.volume(&self.nodes.x)
