@@ -94,9 +94,12 @@ fn paper_staggered_scheme_holds_a_tank_at_rest() {
 fn a_moving_piston_pushes_the_fluid_without_leaks() {
     // A vertical piston at x = 0.25 moving at +0.2 m/s into water that fills x ∈ [0.3, 1.5]:
     // the wall segments move with the piston, no fluid node ends up behind it, and the volume is
-    // kept (the fluid rises in front of the piston). The FIC free-surface term lets the volume
-    // change in proportion to τ ~ Δt/2ρ times the surface pressure: measured −1.5% with
-    // Δt = 0.01 s and −0.16% with Δt = 0.002 s, which this test uses.
+    // kept (the fluid rises in front of the piston). The piston ends h/2 above the floor: the gap
+    // under it is an open boundary at depth (p ≈ −4 kPa), and through the free-surface term M_b
+    // of the FIC mass balance volume leaves there at a rate ∝ τ ~ Δt/2ρ (measured: the area
+    // change equals Δt ∮ (2τ/h) p to 4 digits; −1.5% with Δt = 0.01 s, −0.16% with Δt = 0.002 s,
+    // which this test uses). A piston that slides on the floor is not supported yet: its bottom
+    // node passing a floor node inverts the element between them and the step fails.
     let cfg: fluid::config::FluidConfig = toml::from_str(
         "density = 1000.0\nviscosity = 1e-3\nbulk_modulus = 2.2e9\nspacing = 0.05\n\
          regions = [{ rectangle = { min = [0.3, 0.0], max = [1.5, 0.5] } }]\n[solver]\ndt_max = 0.002\n",
