@@ -2,15 +2,18 @@
 //!
 //! [`FluidSolver::step`] advances the cloud from tⁿ to tⁿ⁺¹:
 //! 1. **Remesh** (Section 10.1): node management, Delaunay triangulation of all nodes, alpha
-//!    shape → fluid elements and free surface.
+//!    shape → fluid elements and free surface (skipped while no node has moved, so that the
+//!    numbering and the symbolic factorization stay).
 //! 2. **Time step** (Remark 9): Δt = min(cfl · l^e/|v| over elements, Δt_b near walls, dt_max).
-//! 3. **Iteration matrices** (Remark 5): H_v and H_p on the geometry at tⁿ, factored once.
+//! 3. **Iteration matrices** (Remark 5): on the geometry at tⁿ, factored once per step: the
+//!    coupled velocity–pressure matrix (default) or H_v and H_p (the paper's staggered variant).
 //! 4. **Newton-type loop** k = 1, 2, …: Step 1 velocity increments (Eq. 28), Step 2 velocity
 //!    update (Eq. 29a), Step 3 pressures (Eq. 30), Step 4 positions (Eq. 31a), Steps 5–7 the
 //!    coupling fields n_f and f^pf (held fixed by a fluid-only run; set by the coupling through
 //!    [`Nodes::n_f`] and [`Nodes::f_pf`]), Step 8 convergence (Eq. 32).
-//! 5. **Commit**: the step is accepted unless a node crossed a wall or an element inverted, in
-//!    which case it is redone with half the time step (Section 10.2: no node leaks through).
+//! 5. **Commit**: the step is accepted unless a node crossed a wall, an element inverted or the
+//!    iteration diverged, in which case it is redone with half the time step (Section 10.2: no
+//!    node leaks through); moving walls advance.
 //!
 //! Nodes in no fluid element (drops, splashes) fly ballistically under gravity and rejoin the
 //! fluid when the alpha shape meshes them again.
