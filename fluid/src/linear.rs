@@ -347,12 +347,22 @@ impl LuSolver {
 pub struct Ldlt {
     symbolic: std::sync::Arc<SymbolicCholesky<usize>>,
     values: Vec<f64>,
+    /// Solve scratch, allocated once per factorization and reused by every iteration's solve.
+    scratch: std::cell::RefCell<MemBuffer>,
 }
 
 impl Ldlt {
+    fn new(symbolic: std::sync::Arc<SymbolicCholesky<usize>>, values: Vec<f64>) -> Self {
+        let req = symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
+        Self {
+            symbolic,
+            values,
+            scratch: std::cell::RefCell::new(MemBuffer::new(req)),
+        }
+    }
+
     fn solve_in_place(&self, rhs: faer::ColMut<'_, f64>) {
-        let req = self.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
-        let mut mem = MemBuffer::new(req);
+        let mut mem = self.scratch.borrow_mut();
         LdltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
             faer::Conj::No,
             rhs.as_mat_mut(),
@@ -402,7 +412,7 @@ impl LdltSolver {
             .is_ok()
             && values.iter().all(|v| v.is_finite());
         if ok {
-            return Ok(Factor::Ldlt(Ldlt { symbolic, values }));
+            return Ok(Factor::Ldlt(Ldlt::new(symbolic, values)));
         }
         self.stats.lu_fallbacks += 1;
         lu_of_lower(m)

@@ -138,6 +138,7 @@ struct Scratch {
     hp: LowerTriplets,
     coupled: LowerTriplets,
     coupled_full: Triplets,
+    coupled_rhs: Vec<f64>,
     zeros: Vec<f64>,
     r: Vec<f64>,
     rhs: Vec<f64>,
@@ -618,6 +619,40 @@ impl FluidSolver {
         Ok(factors)
     }
 
+    /// r̄_m of the current iterate (Eq. 28b) into `scratch.r`; with `zero_pressure` without the
+    /// Q p term (the monolithic scheme solves for p itself).
+    fn momentum_residual(
+        &mut self,
+        dofs: &DofMap,
+        geo: &StepGeometry,
+        dt: f64,
+        body_force: Vec2,
+        zero_pressure: bool,
+    ) {
+        let mut r = std::mem::take(&mut self.scratch.r);
+        let state = self.iteration_state(body_force, zero_pressure);
+        assembly::momentum_residual(&self.mesh, geo, dofs, &self.material, dt, &state, &mut r);
+        self.scratch.r = r;
+    }
+
+    /// The right-hand side of Step 3 (Eq. 30a) for the current iterate into `scratch.rhs`.
+    fn pressure_rhs(&mut self, dofs: &DofMap, geo: &StepGeometry, dt: f64, body_force: Vec2) {
+        let mut rhs = std::mem::take(&mut self.scratch.rhs);
+        let fs = self.cfg.solver.free_surface_terms;
+        let state = self.iteration_state(body_force, false);
+        assembly::pressure_rhs(
+            &self.mesh,
+            geo,
+            dofs,
+            &self.material,
+            dt,
+            &state,
+            fs,
+            &mut rhs,
+        );
+        self.scratch.rhs = rhs;
+    }
+
     /// Staggered Steps 1–3: H_v Δv = −r̄_m (Eq. 28a), v^{k+1} = v^k + Δv (Eq. 29a), then
     /// H_p p^{k+1} = M1 pⁿ/Δt + Qᵀ v^{k+1} + f_p (Eq. 30a).
     fn velocity_then_pressure(
@@ -629,20 +664,11 @@ impl FluidSolver {
         hv: &Factor,
         hp: &Factor,
     ) {
-        let mat = self.material;
         let ta = Instant::now();
-        let mut r = std::mem::take(&mut self.scratch.r);
-        assembly::momentum_residual(
-            &self.mesh,
-            geo,
-            dofs,
-            &mat,
-            dt,
-            &self.iteration_state(body_force, false),
-            &mut r,
-        );
+        self.momentum_residual(dofs, geo, dt, body_force, false);
         self.times.assemble += ta.elapsed().as_secs_f64();
         let ts = Instant::now();
+        let mut r = std::mem::take(&mut self.scratch.r);
         r.iter_mut().for_each(|x| *x = -*x);
         hv.solve_in_place(&mut r);
         self.times.solve += ts.elapsed().as_secs_f64();
@@ -650,28 +676,18 @@ impl FluidSolver {
         self.scratch.r = r;
 
         let ta = Instant::now();
-        let mut rhs = std::mem::take(&mut self.scratch.rhs);
-        let fs = self.cfg.solver.free_surface_terms;
-        assembly::pressure_rhs(
-            &self.mesh,
-            geo,
-            dofs,
-            &mat,
-            dt,
-            &self.iteration_state(body_force, false),
-            fs,
-            &mut rhs,
-        );
+        self.pressure_rhs(dofs, geo, dt, body_force);
         self.times.assemble += ta.elapsed().as_secs_f64();
         let ts = Instant::now();
+        let mut rhs = std::mem::take(&mut self.scratch.rhs);
         hp.solve_in_place(&mut rhs);
         self.times.solve += ts.elapsed().as_secs_f64();
-        self.set_pressures(dofs, &rhs, 0);
+        self.set_pressures(dofs, &rhs);
         self.scratch.rhs = rhs;
     }
 
     /// Monolithic Steps 1–3: the velocity increments and the pressures from one coupled solve
-    /// (see [`assembly::assemble_coupled_matrix`]).
+    /// (see [`assembly::coupled_matrix_entries`]).
     fn velocity_and_pressure(
         &mut self,
         dofs: &DofMap,
@@ -680,49 +696,30 @@ impl FluidSolver {
         body_force: Vec2,
         a: &Factor,
     ) {
-        let mat = self.material;
         let ta = Instant::now();
-        let (nv, np) = (dofs.n_velocity, dofs.n_pressure);
-        let mut r = std::mem::take(&mut self.scratch.r);
-        let mut rhs = std::mem::take(&mut self.scratch.rhs);
+        let nv = dofs.n_velocity;
         self.scratch.zeros.resize(self.nodes.len(), 0.0);
-        assembly::momentum_residual(
-            &self.mesh,
-            geo,
-            dofs,
-            &mat,
-            dt,
-            &self.iteration_state(body_force, true),
-            &mut r,
-        );
-        let fs = self.cfg.solver.free_surface_terms;
-        assembly::pressure_rhs(
-            &self.mesh,
-            geo,
-            dofs,
-            &mat,
-            dt,
-            &self.iteration_state(body_force, false),
-            fs,
-            &mut rhs,
-        );
+        self.momentum_residual(dofs, geo, dt, body_force, true);
+        self.pressure_rhs(dofs, geo, dt, body_force);
         let scale = self.pressure_row_scale();
-        let mut b: Vec<f64> = r
-            .iter()
-            .map(|x| -x)
-            .chain(rhs.iter().map(|x| -scale * x))
-            .collect();
+        let sc = &mut self.scratch;
+        sc.coupled_rhs.clear();
+        sc.coupled_rhs.extend(
+            sc.r.iter()
+                .map(|x| -x)
+                .chain(sc.rhs.iter().map(|x| -scale * x)),
+        );
         self.times.assemble += ta.elapsed().as_secs_f64();
         let ts = Instant::now();
+        let mut b = std::mem::take(&mut self.scratch.coupled_rhs);
         a.solve_in_place(&mut b);
         self.times.solve += ts.elapsed().as_secs_f64();
         self.add_velocity_increments(dofs, &b[..nv]);
-        self.set_pressures(dofs, &b[nv..nv + np], 0);
-        self.scratch.r = r;
-        self.scratch.rhs = rhs;
+        self.set_pressures(dofs, &b[nv..]);
+        self.scratch.coupled_rhs = b;
     }
 
-    /// 2 with the mid-step mass balance (see [`assembly::assemble_coupled_matrix`]), else 1.
+    /// 2 with the mid-step mass balance (see [`assembly::coupled_matrix_entries`]), else 1.
     fn pressure_row_scale(&self) -> f64 {
         match self.cfg.solver.mass_balance {
             MassBalance::MidStep => 2.0,
@@ -739,10 +736,10 @@ impl FluidSolver {
         }
     }
 
-    fn set_pressures(&mut self, dofs: &DofMap, p: &[f64], offset: usize) {
+    fn set_pressures(&mut self, dofs: &DofMap, p: &[f64]) {
         for (i, &d) in dofs.pressure.iter().enumerate() {
             if d != NONE {
-                self.nodes.p[i] = p[offset + d as usize];
+                self.nodes.p[i] = p[d as usize];
             }
         }
     }

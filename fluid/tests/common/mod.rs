@@ -22,32 +22,3 @@ regions = [{{ rectangle = {{ min = [0.0, 0.0], max = [1.0, {depth}] }} }}]
     }];
     (cfg, walls)
 }
-
-/// The dam break of cases/dam_break.toml with spacing a/n.
-pub fn dam_break(n: f64) -> (FluidConfig, Vec<WallConfig>) {
-    let a = 0.146;
-    let cfg: FluidConfig = toml::from_str(&format!(
-        r#"
-density = 1000.0
-viscosity = 1e-3
-bulk_modulus = 2.2e9
-spacing = {}
-regions = [{{ rectangle = {{ min = [0.0, 0.0], max = [{a}, {}] }} }}]
-[solver]
-dt_max = 0.002
-"#,
-        a / n,
-        2.0 * a
-    ))
-    .unwrap();
-    let walls = vec![WallConfig {
-        polyline: vec![
-            [0.0, 3.0 * a],
-            [0.0, 0.0],
-            [4.0 * a, 0.0],
-            [4.0 * a, 3.0 * a],
-        ],
-        velocity: [0.0, 0.0],
-    }];
-    (cfg, walls)
-}
