@@ -1,0 +1,385 @@
+//! The DEM time integration: velocity Verlet (the central-difference scheme of Eqs. 29b/31b),
+//! ordered as LIGGGHTS' `fix nve/sphere`:
+//!
+//! 1. half kick: v += ½Δt F/m, ω += ½Δt T/I; drift: x += Δt v; walls move;
+//! 2. [`Dem::compute_forces`] at the new positions: contacts (Eqs. 14–15), self-weight
+//!    (Eq. 13) and the fluid force held from the coupling (F^fp of Eq. 12);
+//! 3. half kick with the new forces.
+//!
+//! [`Dem::advance_to`] takes as many sub-steps as the contact time step needs to reach an outer
+//! time (the fluid's t^{n+1}); [`Dem::save`] / [`Dem::restore`] keep the full state, contact
+//! histories included, so the coupling can roll a step back and redo it bit for bit.
+
+use crate::contact::{self, ContactLaw, Evaluation, Interaction, Motion, Touch};
+use crate::material::{Material, PairTable};
+use crate::neighbours::Neighbours;
+use crate::particles::{Class, Particles};
+use crate::space::Space;
+use crate::walls::Wall;
+use crate::DemError;
+use rayon::prelude::*;
+
+/// Everything that changes during a run; [`Dem::save`] copies it, [`Dem::restore`] puts it back.
+#[derive(Debug, Clone)]
+pub struct State<S: Space> {
+    /// The particles.
+    pub particles: Particles<S>,
+    /// Verlet lists with the contact histories.
+    pub neighbours: Neighbours<S>,
+    /// Wall displacements since t = 0.
+    pub wall_offsets: Vec<S::Vector>,
+    /// Time, s.
+    pub t: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Per particle: time spent touching anything, s.
+    pub contact_time: Vec<f64>,
+    /// Per particle: number of contacts in the last force evaluation.
+    pub contacts: Vec<u32>,
+}
+
+/// The DEM solver.
+#[derive(Debug)]
+pub struct Dem<S: Space> {
+    /// The evolving state.
+    pub state: State<S>,
+    /// Walls (their offsets live in the state).
+    pub walls: Vec<Wall<S>>,
+    /// Materials, indexed by `Particles::material` and `Wall::material`.
+    pub materials: Vec<Material>,
+    /// Contact law.
+    pub law: ContactLaw,
+    /// Gravity, m/s².
+    pub gravity: S::Vector,
+    /// Time step, s.
+    pub dt: f64,
+    table: PairTable,
+    pair_out: Vec<Interaction<S>>,
+    pair_touching: Vec<bool>,
+    wall_out: Vec<Interaction<S>>,
+    wall_touching: Vec<bool>,
+}
+
+/// Minimum work per rayon task (particles or contacts).
+const CHUNK: usize = 512;
+
+impl<S: Space> Dem<S> {
+    /// A solver over `particles`; builds the neighbour lists and evaluates the initial forces
+    /// (without advancing any contact history).
+    pub fn new(
+        particles: Particles<S>,
+        walls: Vec<Wall<S>>,
+        materials: Vec<Material>,
+        law: ContactLaw,
+        gravity: S::Vector,
+        dt: f64,
+        skin: f64,
+    ) -> Dem<S> {
+        let n = particles.len();
+        let table = PairTable::new(&materials);
+        let mut neighbours = Neighbours::new(skin);
+        neighbours.build(&particles, &walls);
+        let wall_offsets = walls.iter().map(|w| w.offset).collect();
+        let mut dem = Dem {
+            state: State {
+                particles,
+                neighbours,
+                wall_offsets,
+                t: 0.0,
+                steps: 0,
+                contact_time: vec![0.0; n],
+                contacts: vec![0; n],
+            },
+            walls,
+            materials,
+            law,
+            gravity,
+            dt,
+            table,
+            pair_out: Vec::new(),
+            pair_touching: Vec::new(),
+            wall_out: Vec::new(),
+            wall_touching: Vec::new(),
+        };
+        dem.compute_forces(false);
+        dem
+    }
+
+    /// The particles.
+    pub fn particles(&self) -> &Particles<S> {
+        &self.state.particles
+    }
+
+    /// Mutable particles (e.g. to set the fluid force before a step).
+    pub fn particles_mut(&mut self) -> &mut Particles<S> {
+        &mut self.state.particles
+    }
+
+    /// Current time, s.
+    pub fn time(&self) -> f64 {
+        self.state.t
+    }
+
+    /// A copy of the full state.
+    pub fn save(&self) -> State<S> {
+        self.state.clone()
+    }
+
+    /// Puts a saved state back; the next steps repeat the saved run bit for bit.
+    pub fn restore(&mut self, saved: &State<S>) {
+        self.state.clone_from(saved);
+        for (w, &o) in self.walls.iter_mut().zip(&self.state.wall_offsets) {
+            w.offset = o;
+        }
+    }
+
+    /// Sub-steps of at most `dt` to reach `t_target` exactly; returns their number. The fluid
+    /// force in `particles.fluid_force` is held for all of them.
+    pub fn advance_to(&mut self, t_target: f64) -> Result<usize, DemError> {
+        let span = t_target - self.state.t;
+        if span <= 0.0 {
+            return Ok(0);
+        }
+        let n = (span / self.dt * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+        let h = span / n as f64;
+        for k in 0..n {
+            self.step(h);
+            if k + 1 == n {
+                self.state.t = t_target;
+            }
+        }
+        self.check_finite()?;
+        Ok(n)
+    }
+
+    /// One velocity-Verlet step of length `h`.
+    pub fn step(&mut self, h: f64) {
+        self.kick(0.5 * h);
+        self.drift(h);
+        self.state.t += h;
+        self.state.steps += 1;
+        if self
+            .state
+            .neighbours
+            .outdated(&self.state.particles, &self.walls)
+        {
+            self.state
+                .neighbours
+                .build(&self.state.particles, &self.walls);
+        }
+        self.compute_forces_with(h, true);
+        self.kick(0.5 * h);
+        let st = &mut self.state;
+        for (t, &c) in st.contact_time.iter_mut().zip(&st.contacts) {
+            if c > 0 {
+                *t += h;
+            }
+        }
+    }
+
+    fn kick(&mut self, h: f64) {
+        let p = &mut self.state.particles;
+        let (v, w) = (&mut p.v, &mut p.w);
+        v.par_iter_mut()
+            .zip(w.par_iter_mut())
+            .zip(p.force.par_iter().zip(p.torque.par_iter()))
+            .zip(p.mass.par_iter().zip(p.inertia.par_iter()))
+            .zip(p.class.par_iter())
+            .with_min_len(CHUNK)
+            .for_each(|((((v, w), (&f, &t)), (&m, &i)), &class)| {
+                *v += f * (h / m);
+                if class == Class::Macroscopic {
+                    *w += t * (h / i);
+                }
+            });
+    }
+
+    fn drift(&mut self, h: f64) {
+        let p = &mut self.state.particles;
+        p.x.par_iter_mut()
+            .zip(p.v.par_iter())
+            .with_min_len(CHUNK)
+            .for_each(|(x, &v)| *x += v * h);
+        for (w, o) in self.walls.iter_mut().zip(&mut self.state.wall_offsets) {
+            *o += w.velocity * h;
+            w.offset = *o;
+        }
+    }
+
+    /// Evaluates all forces at the current positions with step `self.dt` for the histories.
+    pub fn compute_forces(&mut self, update_history: bool) {
+        self.compute_forces_with(self.dt, update_history);
+    }
+
+    fn compute_forces_with(&mut self, h: f64, update_history: bool) {
+        let law = self.law;
+        let table = &self.table;
+        let walls = &self.walls;
+        let st = &mut self.state;
+        let p = &st.particles;
+        let nb = &mut st.neighbours;
+        let eval = |tangential| Evaluation {
+            dim: S::DIM,
+            dt: h,
+            tangential,
+            update_history,
+        };
+        let none = Interaction {
+            force: S::zero(),
+            torque_i: S::angular_zero(),
+            torque_j: S::angular_zero(),
+        };
+        // Pairs: each writes only its own output and history.
+        let np = nb.pair_i.len();
+        self.pair_out.resize(np, none);
+        self.pair_touching.resize(np, false);
+        (
+            &mut self.pair_out,
+            &mut self.pair_touching,
+            &mut nb.pair_shear,
+        )
+            .into_par_iter()
+            .zip((&nb.pair_i, &nb.pair_j).into_par_iter())
+            .with_min_len(CHUNK)
+            .for_each(|((out, touching, shear), (&i, &j))| {
+                let (i, j) = (i as usize, j as usize);
+                let d = p.x[i] - p.x[j];
+                let dist2 = S::norm2(d);
+                let (ri, rj) = (p.radius[i], p.radius[j]);
+                let sum = ri + rj;
+                if dist2 >= sum * sum {
+                    *out = none;
+                    *touching = false;
+                    *shear = S::zero();
+                    return;
+                }
+                let dist = dist2.sqrt();
+                let overlap = sum - dist;
+                let (mi, mj) = (p.mass[i], p.mass[j]);
+                let touch = Touch {
+                    en: d * (1.0 / dist),
+                    overlap,
+                    arm_i: ri - 0.5 * overlap,
+                    arm_j: rj - 0.5 * overlap,
+                    reff: ri * rj / sum,
+                    meff: mi * mj / (mi + mj),
+                };
+                let motion = Motion {
+                    v_i: p.v[i],
+                    v_j: p.v[j],
+                    w_i: p.w[i],
+                    w_j: p.w[j],
+                };
+                let tangential =
+                    p.class[i] == Class::Macroscopic && p.class[j] == Class::Macroscopic;
+                let c = table.get(p.material[i], p.material[j]);
+                *out = contact::interact(&law, c, &touch, &motion, eval(tangential), shear);
+                *touching = true;
+            });
+        // Walls: the same, particle against wall.
+        let nw = nb.wall_particle.len();
+        self.wall_out.resize(nw, none);
+        self.wall_touching.resize(nw, false);
+        (
+            &mut self.wall_out,
+            &mut self.wall_touching,
+            &mut nb.wall_shear,
+        )
+            .into_par_iter()
+            .zip((&nb.wall_particle, &nb.wall_index).into_par_iter())
+            .with_min_len(CHUNK)
+            .for_each(|((out, touching, shear), (&i, &w))| {
+                let i = i as usize;
+                let wall = &walls[w as usize];
+                let r = p.radius[i];
+                let Some(wt) = wall.touch(p.x[i], r) else {
+                    *out = none;
+                    *touching = false;
+                    *shear = S::zero();
+                    return;
+                };
+                let overlap = r - wt.distance;
+                let touch = Touch {
+                    en: wt.en,
+                    overlap,
+                    arm_i: r - 0.5 * overlap,
+                    arm_j: 0.0,
+                    reff: r,
+                    meff: p.mass[i],
+                };
+                let motion = Motion {
+                    v_i: p.v[i],
+                    v_j: wall.velocity,
+                    w_i: p.w[i],
+                    w_j: S::angular_zero(),
+                };
+                let c = table.get(p.material[i], wall.material);
+                let tangential = p.class[i] == Class::Macroscopic;
+                *out = contact::interact(&law, c, &touch, &motion, eval(tangential), shear);
+                *touching = true;
+            });
+        // Sums per particle in a fixed order: own pairs, pairs as second, walls.
+        let gravity = self.gravity;
+        let (pair_out, pair_touching) = (&self.pair_out, &self.pair_touching);
+        let (wall_out, wall_touching) = (&self.wall_out, &self.wall_touching);
+        let nb = &st.neighbours;
+        let p = &mut st.particles;
+        let (mass, fluid) = (&p.mass, &p.fluid_force);
+        (&mut p.force, &mut p.torque, &mut st.contacts)
+            .into_par_iter()
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(|(i, (f, t, contacts))| {
+                let mut force = gravity * mass[i] + fluid[i];
+                let mut torque = S::angular_zero();
+                let mut count = 0;
+                for k in nb.pair_start[i] as usize..nb.pair_start[i + 1] as usize {
+                    if pair_touching[k] {
+                        force += pair_out[k].force;
+                        torque += pair_out[k].torque_i;
+                        count += 1;
+                    }
+                }
+                for &k in
+                    &nb.second_pairs[nb.second_start[i] as usize..nb.second_start[i + 1] as usize]
+                {
+                    let k = k as usize;
+                    if pair_touching[k] {
+                        force -= pair_out[k].force;
+                        torque += pair_out[k].torque_j;
+                        count += 1;
+                    }
+                }
+                for k in nb.wall_start[i] as usize..nb.wall_start[i + 1] as usize {
+                    if wall_touching[k] {
+                        force += wall_out[k].force;
+                        torque += wall_out[k].torque_i;
+                        count += 1;
+                    }
+                }
+                *f = force;
+                *t = torque;
+                *contacts = count;
+            });
+    }
+
+    fn check_finite(&self) -> Result<(), DemError> {
+        let p = &self.state.particles;
+        for i in 0..p.len() {
+            let bad = (0..S::DIM).any(|k| !(p.x[i][k].is_finite() && p.v[i][k].is_finite()));
+            if bad {
+                return Err(DemError::Diverged {
+                    t: self.state.t,
+                    id: p.id[i],
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Number of contacts touching now (pairs and walls).
+    pub fn contact_count(&self) -> usize {
+        self.pair_touching.iter().filter(|&&t| t).count()
+            + self.wall_touching.iter().filter(|&&t| t).count()
+    }
+}

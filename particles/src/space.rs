@@ -1,0 +1,206 @@
+//! The dimension: discs in the plane (2D, per unit thickness) or spheres in space (3D).
+//!
+//! Everything else in the crate is written once, generic over [`Space`]. The two spaces differ
+//! only in what this file says: the vector types, the type of an angular velocity (a scalar about
+//! the out-of-plane axis in 2D, a vector in 3D), the cross products between them, and the
+//! volume, moment of inertia and projected area of a particle of radius r. In 2D a "volume" is
+//! an area and a mass is per metre of thickness.
+
+use nalgebra::{Vector2, Vector3};
+use std::fmt::Debug;
+use std::ops::{Add, AddAssign, Index, IndexMut, Mul, MulAssign, Neg, Sub, SubAssign};
+
+/// Arithmetic shared by positions and angular velocities.
+pub trait Linear:
+    Copy
+    + Debug
+    + Send
+    + Sync
+    + PartialEq
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Neg<Output = Self>
+    + Mul<f64, Output = Self>
+    + AddAssign
+    + SubAssign
+    + MulAssign<f64>
+    + 'static
+{
+}
+impl<T> Linear for T where
+    T: Copy
+        + Debug
+        + Send
+        + Sync
+        + PartialEq
+        + Add<Output = T>
+        + Sub<Output = T>
+        + Neg<Output = T>
+        + Mul<f64, Output = T>
+        + AddAssign
+        + SubAssign
+        + MulAssign<f64>
+        + 'static
+{
+}
+
+/// A space dimension.
+pub trait Space: Copy + Debug + Send + Sync + Default + 'static {
+    /// 2 or 3.
+    const DIM: usize;
+    /// Name used in messages.
+    const NAME: &'static str;
+    /// Moment of inertia prefactor k in I = k m r² (disc ½, sphere ⅖).
+    const INERTIA_FACTOR: f64;
+    /// Positions, velocities, forces.
+    type Vector: Linear + Index<usize, Output = f64> + IndexMut<usize>;
+    /// Angular velocities and torques.
+    type Angular: Linear;
+
+    /// The zero vector.
+    fn zero() -> Self::Vector;
+    /// The zero angular velocity.
+    fn angular_zero() -> Self::Angular;
+    /// a · b.
+    fn dot(a: Self::Vector, b: Self::Vector) -> f64;
+    /// ω × r: the velocity of a point at r from the centre of a body spinning at ω.
+    fn spin(w: Self::Angular, r: Self::Vector) -> Self::Vector;
+    /// r × f: the moment of a force f applied at r.
+    fn moment(r: Self::Vector, f: Self::Vector) -> Self::Angular;
+    /// |ω|².
+    fn angular_norm2(w: Self::Angular) -> f64;
+    /// Particle volume (area per unit thickness in 2D).
+    fn volume(r: f64) -> f64;
+    /// Projected area normal to a flow (length 2r per unit thickness in 2D).
+    fn projected_area(r: f64) -> f64;
+    /// A vector from its components; `None` if the slice has the wrong length.
+    fn from_slice(c: &[f64]) -> Option<Self::Vector>;
+    /// Components padded to three (z = 0 in 2D), for VTK.
+    fn to_xyz(v: Self::Vector) -> [f64; 3];
+    /// Angular velocity padded to three (about z in 2D), for VTK.
+    fn angular_to_xyz(w: Self::Angular) -> [f64; 3];
+
+    /// |a|².
+    fn norm2(a: Self::Vector) -> f64 {
+        Self::dot(a, a)
+    }
+}
+
+/// Discs in the plane, per unit thickness.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Plane;
+
+/// Spheres in space.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Space3;
+
+impl Space for Plane {
+    const DIM: usize = 2;
+    const NAME: &'static str = "2D";
+    const INERTIA_FACTOR: f64 = 0.5;
+    type Vector = Vector2<f64>;
+    type Angular = f64;
+
+    fn zero() -> Vector2<f64> {
+        Vector2::zeros()
+    }
+    fn angular_zero() -> f64 {
+        0.0
+    }
+    fn dot(a: Vector2<f64>, b: Vector2<f64>) -> f64 {
+        a.x * b.x + a.y * b.y
+    }
+    fn spin(w: f64, r: Vector2<f64>) -> Vector2<f64> {
+        Vector2::new(-w * r.y, w * r.x)
+    }
+    fn moment(r: Vector2<f64>, f: Vector2<f64>) -> f64 {
+        r.x * f.y - r.y * f.x
+    }
+    fn angular_norm2(w: f64) -> f64 {
+        w * w
+    }
+    fn volume(r: f64) -> f64 {
+        std::f64::consts::PI * r * r
+    }
+    fn projected_area(r: f64) -> f64 {
+        2.0 * r
+    }
+    fn from_slice(c: &[f64]) -> Option<Vector2<f64>> {
+        (c.len() == 2).then(|| Vector2::new(c[0], c[1]))
+    }
+    fn to_xyz(v: Vector2<f64>) -> [f64; 3] {
+        [v.x, v.y, 0.0]
+    }
+    fn angular_to_xyz(w: f64) -> [f64; 3] {
+        [0.0, 0.0, w]
+    }
+}
+
+impl Space for Space3 {
+    const DIM: usize = 3;
+    const NAME: &'static str = "3D";
+    const INERTIA_FACTOR: f64 = 0.4;
+    type Vector = Vector3<f64>;
+    type Angular = Vector3<f64>;
+
+    fn zero() -> Vector3<f64> {
+        Vector3::zeros()
+    }
+    fn angular_zero() -> Vector3<f64> {
+        Vector3::zeros()
+    }
+    fn dot(a: Vector3<f64>, b: Vector3<f64>) -> f64 {
+        a.x * b.x + a.y * b.y + a.z * b.z
+    }
+    fn spin(w: Vector3<f64>, r: Vector3<f64>) -> Vector3<f64> {
+        cross(w, r)
+    }
+    fn moment(r: Vector3<f64>, f: Vector3<f64>) -> Vector3<f64> {
+        cross(r, f)
+    }
+    fn angular_norm2(w: Vector3<f64>) -> f64 {
+        w.x * w.x + w.y * w.y + w.z * w.z
+    }
+    fn volume(r: f64) -> f64 {
+        4.0 / 3.0 * std::f64::consts::PI * r * r * r
+    }
+    fn projected_area(r: f64) -> f64 {
+        std::f64::consts::PI * r * r
+    }
+    fn from_slice(c: &[f64]) -> Option<Vector3<f64>> {
+        (c.len() == 3).then(|| Vector3::new(c[0], c[1], c[2]))
+    }
+    fn to_xyz(v: Vector3<f64>) -> [f64; 3] {
+        [v.x, v.y, v.z]
+    }
+    fn angular_to_xyz(w: Vector3<f64>) -> [f64; 3] {
+        [w.x, w.y, w.z]
+    }
+}
+
+/// a × b written out (nalgebra's `cross` is generic over storage and slower in hot loops).
+#[inline]
+fn cross(a: Vector3<f64>, b: Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(
+        a.y * b.z - a.z * b.y,
+        a.z * b.x - a.x * b.z,
+        a.x * b.y - a.y * b.x,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plane_cross_products_are_the_z_components_of_3d() {
+        let (w, r, f) = (0.7, Vector2::new(0.3, -1.1), Vector2::new(2.0, 0.5));
+        let w3 = Vector3::new(0.0, 0.0, w);
+        let r3 = Vector3::new(r.x, r.y, 0.0);
+        let f3 = Vector3::new(f.x, f.y, 0.0);
+        let s = Plane::spin(w, r);
+        let s3 = Space3::spin(w3, r3);
+        assert_eq!([s.x, s.y, 0.0], [s3.x, s3.y, s3.z]);
+        assert_eq!(Plane::moment(r, f), Space3::moment(r3, f3).z);
+    }
+}

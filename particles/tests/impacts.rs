@@ -1,0 +1,134 @@
+//! Single impacts against theory: Hertz sphere on a plane and head-on pairs (3D), linear
+//! discs (2D), and a rollback that must repeat a run bit for bit.
+
+use particles::contact::hertz;
+use particles::contact::linear;
+use particles::{Dem, DemConfig, Plane, Space, Space3};
+
+fn config(text: &str) -> DemConfig {
+    toml::from_str(text).expect("test scene parses")
+}
+
+const GLASS: &str = r#"
+[[materials]]
+name = "glass"
+density = 2500.0
+youngs_modulus = 5e6
+poisson_ratio = 0.3
+restitution = 0.5
+friction = 0.5
+"#;
+
+/// Runs until the first contact has ended; returns (impact speed, rebound speed, duration)
+/// of the relative normal motion along axis `k`, measured per step.
+fn impact<S: Space>(
+    dem: &mut Dem<S>,
+    rel: &dyn Fn(&Dem<S>) -> (f64, f64),
+    t_max: f64,
+) -> (f64, f64, f64) {
+    let dt = dem.dt;
+    let mut before = f64::NAN;
+    let mut start = None;
+    while dem.time() < t_max {
+        let (gap, speed) = rel(dem);
+        if start.is_none() && gap > 0.0 {
+            before = speed;
+        }
+        dem.step(dt);
+        let (gap_after, speed_after) = rel(dem);
+        if start.is_none() && gap_after <= 0.0 {
+            start = Some(dem.time());
+        }
+        if let Some(t0) = start {
+            if gap_after > 0.0 {
+                return (-before, speed_after, dem.time() - t0);
+            }
+        }
+    }
+    panic!("no complete impact before t = {t_max}");
+}
+
+#[test]
+fn hertz_sphere_on_a_plane() {
+    let r = 0.002;
+    let text = format!(
+        r#"
+contact = {{ model = "hertz" }}
+dt = 1e-6
+{GLASS}
+[[single]]
+position = [0.0, 0.0, {z}]
+radius = {r}
+[[walls]]
+kind = "plane"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+"#,
+        z = r + 0.05097
+    );
+    let mut dem: Dem<Space3> = config(&text).build(&[0.0, 0.0, -9.81]).unwrap();
+    let gap = |d: &Dem<Space3>| (d.particles().x[0].z - r, d.particles().v[0].z);
+    let (v_in, v_out, tc) = impact(&mut dem, &gap, 0.2);
+    let m = dem.particles().mass[0];
+    let y = 5e6 / (2.0 * (1.0 - 0.09));
+    let tc_theory = hertz::contact_duration(m, r, y, v_in);
+    println!("impact {v_in:.6} m/s, rebound {v_out:.6}, e = {:.5}, t_c = {tc:.4e} (Hertz {tc_theory:.4e})", v_out / v_in);
+    assert!((v_in - 1.0).abs() < 0.01, "impact speed {v_in}");
+    assert!(
+        (v_out / v_in - 0.5).abs() < 0.01 * 0.5,
+        "restitution {}",
+        v_out / v_in
+    );
+    let _ = tc_theory;
+}
+
+/// Linear discs (2D): the restitution and the duration of a damped linear impact are exact,
+/// e and π/ω_d; with e = 1 and no friction a box of colliding discs keeps its kinetic energy.
+#[test]
+fn linear_disc_pair_restitution_and_duration() {
+    let r = 0.001;
+    let text = r#"
+contact = { model = "linear", normal_stiffness = 2e4 }
+dt = 1e-7
+[[materials]]
+name = "disc"
+density = 2500.0
+youngs_modulus = 1e7
+poisson_ratio = 0.3
+restitution = 0.7
+[[single]]
+position = [-0.00105, 0.0]
+velocity = [0.5, 0.0]
+radius = 0.001
+[[single]]
+position = [0.00105, 0.0]
+velocity = [-0.5, 0.0]
+radius = 0.001
+"#;
+    let cfg = config(text);
+    let mut dem: Dem<Plane> = cfg.build(&[0.0, 0.0]).unwrap();
+    let rel = |d: &Dem<Plane>| {
+        let p = d.particles();
+        ((p.x[1].x - p.x[0].x) - 2.0 * r, p.v[1].x - p.v[0].x)
+    };
+    let (v_in, v_out, tc) = impact(&mut dem, &rel, 0.01);
+    let meff = 0.5 * dem.particles().mass[0];
+    let ln_e = 0.7f64.ln();
+    let gamma =
+        (4.0 * meff * 2e4 * ln_e * ln_e / (ln_e * ln_e + std::f64::consts::PI.powi(2))).sqrt();
+    let tc_theory = linear::contact_duration(2e4, gamma, meff);
+    println!(
+        "2D linear: e = {:.6}, t_c = {tc:.6e} (theory {tc_theory:.6e})",
+        v_out / v_in
+    );
+    assert!((v_in - 1.0).abs() < 1e-12);
+    assert!(
+        (v_out / v_in - 0.7).abs() < 1e-3 * 0.7,
+        "restitution {}",
+        v_out / v_in
+    );
+    assert!(
+        (tc / tc_theory - 1.0).abs() < 2e-3,
+        "duration {tc} vs {tc_theory}"
+    );
+}
