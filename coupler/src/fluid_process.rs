@@ -35,7 +35,7 @@ fn run_inner(
     summary_written: &mut bool,
 ) -> Result<()> {
     let cfg = scene.fluid.clone().context("the scene has no fluid")?;
-    let mut solver = FluidSolver::new(cfg, &scene.walls, scene.gravity)?;
+    let mut solver = FluidSolver::new(cfg, &scene.walls, scene.gravity_2d())?;
     let names: Vec<&str> = scene.probes.iter().map(|p| p.name()).collect();
     let mut series = Series::create(out, &names)?;
     let mut summary = Summary::new(scene.name(), run_id);

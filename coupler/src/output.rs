@@ -129,8 +129,28 @@ pub struct Summary {
     pub linear_solver: SolverStats,
     /// Number of particles.
     pub particle_count: usize,
+    /// Particle solver statistics (scenes with particles).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub particles: Option<ParticleStats>,
     /// Final value of every probe.
     pub probes: serde_json::Map<String, serde_json::Value>,
+}
+
+/// Particle solver statistics.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct ParticleStats {
+    /// Particles.
+    pub count: usize,
+    /// DEM time step, s.
+    pub dem_dt: f64,
+    /// DEM steps taken (sub-steps of the outer steps).
+    pub dem_steps: u64,
+    /// Verlet list builds.
+    pub neighbour_builds: u64,
+    /// Worker threads of the particle solver.
+    pub threads: usize,
+    /// Particles times DEM steps per second of the `dem` phase.
+    pub particle_steps_per_second: f64,
 }
 
 /// Newton iteration statistics.
@@ -230,6 +250,7 @@ impl Summary {
             nodes: NodeStats::default(),
             linear_solver: SolverStats::default(),
             particle_count: 0,
+            particles: None,
             probes: serde_json::Map::new(),
         }
     }

@@ -6,6 +6,7 @@
 use anyhow::{bail, Context, Result};
 use fluid::config::{FluidConfig, WallConfig};
 use fluid::probes::FluidProbe;
+use particles::DemConfig;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -16,20 +17,24 @@ pub struct Scene {
     /// Name, used for the default output folder `out/<name>`. Defaults to the file stem.
     #[serde(default)]
     pub name: Option<String>,
-    /// Space dimension; only 2 is implemented.
+    /// Space dimension: 2 (fluid, discs) or 3 (spheres; particle-only scenes for now).
     #[serde(default = "two")]
     pub dimension: u32,
-    /// Gravity vector, m/s².
-    pub gravity: [f64; 2],
+    /// Gravity vector, m/s² (`dimension` components).
+    pub gravity: Vec<f64>,
     /// Time settings.
     pub time: TimeConfig,
     /// The fluid, if any.
     #[serde(default)]
     pub fluid: Option<FluidConfig>,
-    /// Walls (fixed or moving polylines).
+    /// The particles, if any.
+    #[serde(default)]
+    pub particles: Option<DemConfig>,
+    /// Walls of the fluid (fixed or moving polylines).
     #[serde(default)]
     pub walls: Vec<WallConfig>,
-    /// Probes: one `series.csv` column each.
+    /// Fluid probes: one `series.csv` column each (particle probes are in
+    /// `[[particles.probes]]`).
     #[serde(default)]
     pub probes: Vec<FluidProbe>,
 }
@@ -51,6 +56,11 @@ pub struct TimeConfig {
     /// that has its own horizon, e.g. T = 8 of the dam break). Default: the end time.
     #[serde(default)]
     pub volume_reference: Option<f64>,
+    /// Outer step of a particle-only scene, s: one `series.csv` row each, with as many DEM
+    /// sub-steps as `particles.dt` needs. Default: 100 DEM steps. (With a fluid, the outer step
+    /// is the fluid's.)
+    #[serde(default)]
+    pub step: Option<f64>,
 }
 
 impl Scene {
@@ -74,12 +84,33 @@ impl Scene {
         self.name.as_deref().unwrap_or("scene")
     }
 
+    /// Gravity as the fluid solver takes it (2D).
+    pub fn gravity_2d(&self) -> [f64; 2] {
+        [self.gravity[0], self.gravity[1]]
+    }
+
+    /// All `series.csv` probe columns: the fluid's, then the particles'.
+    pub fn probe_names(&self) -> Vec<String> {
+        let mut names: Vec<String> = self.probes.iter().map(|p| p.name().to_string()).collect();
+        if let Some(p) = &self.particles {
+            names.extend(p.probe_names());
+        }
+        names
+    }
+
     /// Checks the values that parse but make no sense; errors name the field.
     pub fn validate(&self) -> Result<()> {
-        if self.dimension != 2 {
+        if !(self.dimension == 2 || self.dimension == 3) {
             bail!(
-                "invalid scene field `dimension`: only 2 is implemented, got {}",
+                "invalid scene field `dimension`: must be 2 or 3, got {}",
                 self.dimension
+            );
+        }
+        if self.gravity.len() != self.dimension as usize {
+            bail!(
+                "invalid scene field `gravity`: needs {} components (the dimension), got {}",
+                self.dimension,
+                self.gravity.len()
             );
         }
         if let Some(name) = &self.name {
@@ -100,23 +131,43 @@ impl Scene {
         if !(oi.is_finite() && oi >= 0.0) {
             bail!("invalid scene field `time.output_interval`: must be a non-negative number, got {oi}");
         }
-        let Some(fluid) = &self.fluid else {
-            bail!("invalid scene: there is no `[fluid]` table (a scene without fluid needs the particle solver, which is not built yet)");
-        };
-        fluid.validate(&self.walls)?;
-        let mut names = std::collections::HashSet::new();
-        for (i, p) in self.probes.iter().enumerate() {
-            let name = p.name();
-            if name.is_empty() || name.contains([',', '"', '\n']) {
-                bail!(
-                    "invalid scene field `probes[{i}].name`: {name:?} cannot be a CSV column name"
-                );
+        if let Some(step) = self.time.step {
+            fluid::config::positive("time.step", step)?;
+        }
+        match (&self.fluid, &self.particles) {
+            (None, None) => bail!(
+                "invalid scene: there is neither a `[fluid]` nor a `[particles]` table"
+            ),
+            (Some(_), Some(_)) => bail!(
+                "invalid scene: fluid and particles together need the coupled solver, which is not built yet (issue 4); run them as separate scenes"
+            ),
+            (Some(fluid), None) => {
+                if self.dimension != 2 {
+                    bail!("invalid scene field `dimension`: the fluid solver is 2D only (3D needs a tetrahedral mesher)");
+                }
+                fluid.validate(&self.walls)?;
+                check_walls_do_not_overlap(&self.walls)?;
             }
-            if RESERVED.contains(&name) || !names.insert(name.to_string()) {
-                bail!("invalid scene field `probes[{i}].name`: column {name:?} already exists");
+            (None, Some(_)) => {
+                if !self.walls.is_empty() || !self.probes.is_empty() {
+                    bail!("invalid scene: `walls` and `probes` are fluid fields; a particle-only scene uses `[[particles.walls]]` and `[[particles.probes]]`");
+                }
             }
         }
-        check_walls_do_not_overlap(&self.walls)?;
+        let mut names = std::collections::HashSet::new();
+        for (i, name) in self.probe_names().iter().enumerate() {
+            let field = if i < self.probes.len() {
+                format!("probes[{i}].name")
+            } else {
+                format!("particles.probes[{}].name", i - self.probes.len())
+            };
+            if name.is_empty() || name.contains([',', '"', '\n']) {
+                bail!("invalid scene field `{field}`: {name:?} cannot be a CSV column name");
+            }
+            if RESERVED.contains(&name.as_str()) || !names.insert(name.clone()) {
+                bail!("invalid scene field `{field}`: column {name:?} already exists");
+            }
+        }
         Ok(())
     }
 }

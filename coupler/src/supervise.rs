@@ -1,6 +1,6 @@
 //! Launching and supervising the solver processes.
 //!
-//! The coupler re-executes its own binary in a worker role (`coupler worker fluid ...`), so
+//! The coupler re-executes its own binary in a worker role (`coupler worker fluid|particles ...`), so
 //! `cargo run --release -- run SCENE` needs no other executable. The worker reports progress on
 //! its standard output; the coupler waits for each line with a timeout, so a hung worker is
 //! detected, stopped and reported, and a worker that dies is reported with the last lines of its
@@ -22,7 +22,7 @@ pub struct Progress {
     pub step: usize,
     /// Last time step, s.
     pub dt: f64,
-    /// Newton iterations of the last step.
+    /// Newton iterations (fluid) or DEM sub-steps (particles) of the last step.
     pub iterations: usize,
 }
 
@@ -35,26 +35,49 @@ pub fn new_run_id() -> String {
     format!("pfem-{}-{:x}", std::process::id(), nanos & 0xffff_ffff_ffff)
 }
 
-/// Starts the fluid worker for `scene` writing into `out`, then waits for it, calling
-/// `on_progress` for each reported step. A worker silent for longer than `stall` is killed.
-pub fn run_fluid_worker(
+/// Which solver process.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Worker {
+    /// `coupler worker fluid`.
+    Fluid,
+    /// `coupler worker particles`.
+    Particles,
+}
+
+impl Worker {
+    fn role(self) -> &'static str {
+        match self {
+            Worker::Fluid => "fluid",
+            Worker::Particles => "particles",
+        }
+    }
+}
+
+/// Starts the `worker` process for `scene` writing into `out` (with `extra` arguments), then
+/// waits for it, calling `on_progress` for each reported step. A worker silent for longer than
+/// `stall` is killed.
+pub fn run_worker(
+    worker: Worker,
     scene: &Path,
     out: &Path,
     run_id: &str,
+    extra: &[String],
     stall: Duration,
     mut on_progress: impl FnMut(Progress),
 ) -> Result<()> {
     let exe = std::env::current_exe().context("cannot locate the coupler executable")?;
+    let role = worker.role();
     let mut child = Command::new(exe)
-        .args(["worker", "fluid", "--run-id", run_id, "--out"])
+        .args(["worker", role, "--run-id", run_id, "--out"])
         .arg(out)
         .arg("--scene")
         .arg(scene)
+        .args(extra)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .context("cannot start the fluid process")?;
+        .with_context(|| format!("cannot start the {role} process"))?;
     let stdout = child.stdout.take().unwrap();
     let mut stderr = child.stderr.take().unwrap();
     let err_reader = std::thread::spawn(move || {
@@ -75,7 +98,7 @@ pub fn run_fluid_worker(
     let silent_for = |what: &str, child: &mut Child| -> anyhow::Error {
         stop(child);
         anyhow::anyhow!(
-            "the fluid process {what} for {} s and was stopped",
+            "the {role} process {what} for {} s and was stopped",
             stall.as_secs_f64()
         )
     };
@@ -98,7 +121,10 @@ pub fn run_fluid_worker(
     // Standard output is closed: the worker is exiting. Wait for it, but not forever.
     let deadline = std::time::Instant::now() + stall;
     let status = loop {
-        if let Some(status) = child.try_wait().context("waiting for the fluid process")? {
+        if let Some(status) = child
+            .try_wait()
+            .with_context(|| format!("waiting for the {role} process"))?
+        {
             break status;
         }
         if std::time::Instant::now() > deadline {
@@ -112,7 +138,7 @@ pub fn run_fluid_worker(
         return Ok(());
     }
     Err(with_stderr(
-        anyhow::anyhow!("the fluid process failed ({status})"),
+        anyhow::anyhow!("the {role} process failed ({status})"),
         err_reader,
     ))
 }

@@ -435,10 +435,7 @@ impl DemConfig {
         Ok(self.materials.clone())
     }
 
-    fn build_walls<S: Space>(
-        &self,
-        material: &dyn Fn(&str, &Option<String>) -> Result<u32, DemError>,
-    ) -> Result<Vec<Wall<S>>, DemError> {
+    fn build_walls<S: Space>(&self, material: &MaterialLookup) -> Result<Vec<Wall<S>>, DemError> {
         let mut walls = Vec::new();
         for (w, cfg) in self.walls.iter().enumerate() {
             let name = |f: &str| format!("particles.walls[{w}].{f}");
@@ -527,6 +524,9 @@ impl DemConfig {
         Ok(walls)
     }
 }
+
+/// Finds a material index by the (optional) name a scene entry gives.
+type MaterialLookup<'a> = dyn Fn(&str, &Option<String>) -> Result<u32, DemError> + 'a;
 
 /// Every particle centre on the inner side of every plane and inside every closed polyline
 /// (2D).

@@ -140,7 +140,8 @@ impl<S: Space> Dem<S> {
         if span <= 0.0 {
             return Ok(0);
         }
-        let n = (span / self.dt * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+        // Tolerate rounding in `span` (outer times are sums of steps).
+        let n = (span / self.dt * (1.0 - 1e-9)).ceil().max(1.0) as usize;
         let h = span / n as f64;
         for k in 0..n {
             self.step(h);

@@ -1,0 +1,175 @@
+//! The particle solver process for a scene without fluid: advances the DEM in outer steps of
+//! `time.step` (each made of DEM sub-steps), writes the output contract and reports progress to
+//! the supervising coupler on standard output like the fluid process:
+//! `progress <t> <step> <dt> <substeps>`, then `done`.
+
+use crate::output::{self, ParticleStats, PhaseSeconds, Row, Series, Summary};
+use crate::scene::Scene;
+use anyhow::{Context, Result};
+use particles::{Dem, Plane, Space, Space3};
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+/// Runs the particles of `scene` with `threads` worker threads, writing into `out`.
+/// `summary.json` is written on every path.
+pub fn run(scene: &Scene, out: &Path, run_id: &str, threads: usize) -> Result<()> {
+    let started = Instant::now();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start the particle solver's threads")?;
+    let result = pool.install(|| match scene.dimension {
+        2 => run_in::<Plane>(scene, out, run_id, threads, started),
+        _ => run_in::<Space3>(scene, out, run_id, threads, started),
+    });
+    if let Err(e) = &result {
+        if !out.join("summary.json").exists() {
+            let mut s = Summary::failed(scene.name(), run_id, format!("{e:#}"));
+            s.wall_seconds = started.elapsed().as_secs_f64();
+            let _ = output::write_summary(out, &s);
+        }
+    }
+    result
+}
+
+/// Builds the particle solver of a scene (also used by `coupler check`).
+pub fn build<S: Space>(scene: &Scene) -> Result<Dem<S>> {
+    let cfg = scene
+        .particles
+        .as_ref()
+        .context("the scene has no particles")?;
+    cfg.build::<S>(&scene.gravity).context("invalid scene")
+}
+
+fn run_in<S: Space>(
+    scene: &Scene,
+    out: &Path,
+    run_id: &str,
+    threads: usize,
+    started: Instant,
+) -> Result<()> {
+    let cfg = scene
+        .particles
+        .as_ref()
+        .context("the scene has no particles")?;
+    let mut dem = build::<S>(scene)?;
+    let names = scene.probe_names();
+    let name_refs: Vec<&str> = names.iter().map(String::as_str).collect();
+    let mut series = Series::create(out, &name_refs)?;
+    let mut summary = Summary::new(scene.name(), run_id);
+    summary.dimension = scene.dimension;
+    summary.particle_count = dem.particles().len();
+    let frames_dir = out.join("vtk");
+    std::fs::create_dir_all(&frames_dir)
+        .with_context(|| format!("creating {}", frames_dir.display()))?;
+    let mut frames: Vec<(f64, String)> = Vec::new();
+    let mut output_seconds = 0.0;
+    let mut dem_seconds = 0.0;
+    let write_frame = |dem: &Dem<S>, frames: &mut Vec<(f64, String)>| -> Result<f64> {
+        let t0 = Instant::now();
+        let file = format!("particles_{:05}.vtp", frames.len());
+        particles::vtk::write_frame(&frames_dir.join(&file), dem)?;
+        frames.push((dem.time(), format!("vtk/{file}")));
+        fluid::vtk::write_collection(&out.join("particles.pvd"), frames)?;
+        Ok(t0.elapsed().as_secs_f64())
+    };
+    output_seconds += write_frame(&dem, &mut frames)?;
+
+    let t_end = scene.time.end;
+    let step = scene.time.step.unwrap_or(100.0 * dem.dt).min(t_end);
+    let interval = scene.time.output_interval;
+    let mut next_frame = if interval > 0.0 {
+        interval
+    } else {
+        f64::INFINITY
+    };
+    let mut substeps: u64 = 0;
+    let stdout = std::io::stdout();
+    let mut k: u64 = 0;
+    let result: Result<()> = (|| {
+        while dem.time() < t_end * (1.0 - 1e-12) {
+            k += 1;
+            let target = (k as f64 * step).min(t_end);
+            let t0 = Instant::now();
+            let t_before = dem.time();
+            let n = dem.advance_to(target)?;
+            dem_seconds += t0.elapsed().as_secs_f64();
+            substeps += n as u64;
+            summary.steps += 1;
+
+            let t0 = Instant::now();
+            let probes: Vec<f64> = cfg.probes.iter().map(|p| p.evaluate(&dem)).collect();
+            series.write(
+                &Row {
+                    t: dem.time(),
+                    dt: dem.time() - t_before,
+                    newton_iterations: 0,
+                    fluid_volume: 0.0,
+                    fluid_kinetic_energy: 0.0,
+                    particle_kinetic_energy: dem.particles().kinetic_energy(),
+                },
+                &probes,
+            )?;
+            let at_end = dem.time() >= t_end * (1.0 - 1e-12);
+            if dem.time() >= next_frame * (1.0 - 1e-12) || (at_end && interval == 0.0) {
+                output_seconds += write_frame(&dem, &mut frames)?;
+                while next_frame <= dem.time() * (1.0 + 1e-12) {
+                    next_frame += interval;
+                }
+            }
+            output_seconds += t0.elapsed().as_secs_f64();
+            let mut lock = stdout.lock();
+            writeln!(
+                lock,
+                "progress {} {} {} {}",
+                dem.time(),
+                summary.steps,
+                dem.time() - t_before,
+                n
+            )?;
+            lock.flush()?;
+        }
+        Ok(())
+    })();
+
+    summary.t_end = dem.time();
+    summary.phase_seconds = PhaseSeconds {
+        dem: dem_seconds,
+        output: output_seconds,
+        ..PhaseSeconds::default()
+    };
+    let n = dem.particles().len() as f64;
+    summary.particles = Some(ParticleStats {
+        count: dem.particles().len(),
+        dem_dt: dem.dt,
+        dem_steps: substeps,
+        neighbour_builds: dem.state.neighbours.builds,
+        threads,
+        particle_steps_per_second: if dem_seconds > 0.0 {
+            n * substeps as f64 / dem_seconds
+        } else {
+            0.0
+        },
+    });
+    for p in &cfg.probes {
+        let v = p.evaluate(&dem);
+        summary.probes.insert(
+            p.name(),
+            serde_json::Number::from_f64(v)
+                .map_or(serde_json::Value::Null, serde_json::Value::Number),
+        );
+    }
+    summary.wall_seconds = started.elapsed().as_secs_f64();
+    match &result {
+        Ok(()) => summary.status = "completed".into(),
+        Err(e) => {
+            summary.status = "failed".into();
+            summary.error = Some(format!("{e:#}"));
+        }
+    }
+    output::write_summary(out, &summary)?;
+    result?;
+    writeln!(stdout.lock(), "done")?;
+    Ok(())
+}
