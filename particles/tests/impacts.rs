@@ -132,3 +132,122 @@ radius = 0.001
         "duration {tc} vs {tc_theory}"
     );
 }
+
+/// Elastic (e = 1), frictionless discs in a closed box: after thousands of collisions with one
+/// another and the walls, kinetic plus elastic energy (½ k_n δ² per contact) is what it was.
+#[test]
+fn elastic_disc_gas_keeps_its_energy() {
+    let (k, r, side) = (1e5, 0.001, 0.04);
+    let text = format!(
+        r#"
+contact = {{ model = "linear", normal_stiffness = {k} }}
+dt = 2e-7
+enclosed = true
+[[materials]]
+name = "disc"
+density = 2500.0
+youngs_modulus = 1e7
+poisson_ratio = 0.3
+restitution = 1.0
+friction = 0.0
+[[lattice]]
+first = [0.002, 0.002]
+spacing = 0.004
+counts = [10, 10]
+radius = {r}
+jitter = [0.0005, 0.0005]
+seed = 7
+[[walls]]
+kind = "polyline"
+points = [[0.0, 0.0], [{side}, 0.0], [{side}, {side}], [0.0, {side}]]
+closed = true
+"#
+    );
+    let mut dem: Dem<Plane> = config(&text).build(&[0.0, 0.0]).unwrap();
+    // Random initial velocities of about 0.5 m/s.
+    let mut s = 99u64;
+    for v in dem.particles_mut().v.iter_mut() {
+        for c in 0..2 {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            v[c] = (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        }
+    }
+    // Test-only brute force: elastic energy of every overlap (the walls are the box sides).
+    let energy = |d: &Dem<Plane>| {
+        let p = d.particles();
+        let mut e = p.kinetic_energy();
+        for i in 0..p.len() {
+            for j in i + 1..p.len() {
+                let delta = 2.0 * r - (p.x[i] - p.x[j]).norm();
+                if delta > 0.0 {
+                    e += 0.5 * k * delta * delta;
+                }
+            }
+            for c in 0..2 {
+                for gap in [p.x[i][c], side - p.x[i][c]] {
+                    if gap < r {
+                        e += 0.5 * k * (r - gap).powi(2);
+                    }
+                }
+            }
+        }
+        e
+    };
+    let e0 = energy(&dem);
+    let mut contact_steps = 0usize;
+    for _ in 0..100_000 {
+        dem.step(dem.dt);
+        contact_steps += dem.contact_count();
+    }
+    let e1 = energy(&dem);
+    println!(
+        "2D elastic gas: E0 = {e0:.9e}, E1 = {e1:.9e}, relative change {:.2e}, contact-steps {contact_steps}",
+        e1 / e0 - 1.0
+    );
+    assert!(contact_steps > 10_000);
+    // Velocity Verlet keeps the energy to O(Δt²) without drift: measured 8e-9 here.
+    assert!(
+        (e1 / e0 - 1.0).abs() < 1e-6,
+        "energy changed by {}",
+        e1 / e0 - 1.0
+    );
+}
+
+/// Save, run, restore, run again: the second run is bit-identical, contact histories included.
+#[test]
+fn rollback_repeats_a_run_bit_for_bit() {
+    let text = format!(
+        r#"
+contact = {{ model = "hertz" }}
+dt = 1e-5
+{GLASS}
+[[lattice]]
+first = [0.0025, 0.0025, 0.003]
+spacing = 0.0046
+counts = [4, 4, 4]
+radius = 0.002
+jitter = [0.0002, 0.0002, 0.0]
+seed = 3
+[[walls]]
+kind = "plane"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+"#
+    );
+    let mut dem: Dem<Space3> = config(&text).build(&[0.0, 0.0, -9.81]).unwrap();
+    dem.advance_to(0.02).unwrap();
+    let saved = dem.save();
+    dem.advance_to(0.03).unwrap();
+    let first: Vec<_> = dem.particles().x.clone();
+    let first_shear = dem.state.neighbours.pair_shear.clone();
+    assert!(
+        first_shear.iter().any(|s| s.norm() > 0.0),
+        "histories are exercised"
+    );
+    dem.restore(&saved);
+    dem.advance_to(0.03).unwrap();
+    assert_eq!(dem.particles().x, first);
+    assert_eq!(dem.state.neighbours.pair_shear, first_shear);
+}
