@@ -15,9 +15,9 @@ t = n*dt, the state at the end of step n):
   restitution      = rebound_speed / impact_speed.
   hertz_contact_duration_theory = 2.8683*(m*^2/(R* E*^2 v))^(1/5), E* = E/(2(1-nu^2)),
   v = impact_speed; bounce: R* = r, m* = m; two spheres: R* = r/2, m* = m/2.
-Which state "the end of step n" is differs by code (see each code's README): LIGGGHTS prints
-x_n, v_n of velocity Verlet (the position the contact force of step n used); YADE records after
-NewtonIntegrator, i.e. x_{n+1} and the leapfrog velocity v_{n+1/2}.
+Row n is the state after n steps. LIGGGHTS prints x_n, v_n of velocity Verlet (x_n is the
+position the contact force of step n used); YADE records after NewtonIntegrator, labelled
+O.iter + 1: the position after n steps and the leapfrog velocity that produced it (v_{n-1/2}).
 
 Settling bed: series every 1e-3 s; kinetic_energy = translational + rotational (I = 2/5 m r^2);
 t_ke_below_1e-6_peak = first time after the peak sample at which KE < 1e-6*peak, linearly
