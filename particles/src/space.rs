@@ -58,29 +58,41 @@ pub trait Space: Copy + Debug + Send + Sync + Default + 'static {
     type Angular: Linear;
 
     /// The zero vector.
+    #[inline]
     fn zero() -> Self::Vector;
     /// The zero angular velocity.
+    #[inline]
     fn angular_zero() -> Self::Angular;
     /// a · b.
+    #[inline]
     fn dot(a: Self::Vector, b: Self::Vector) -> f64;
     /// ω × r: the velocity of a point at r from the centre of a body spinning at ω.
+    #[inline]
     fn spin(w: Self::Angular, r: Self::Vector) -> Self::Vector;
     /// r × f: the moment of a force f applied at r.
+    #[inline]
     fn moment(r: Self::Vector, f: Self::Vector) -> Self::Angular;
     /// |ω|².
+    #[inline]
     fn angular_norm2(w: Self::Angular) -> f64;
     /// Particle volume (area per unit thickness in 2D).
+    #[inline]
     fn volume(r: f64) -> f64;
     /// Projected area normal to a flow (length 2r per unit thickness in 2D).
+    #[inline]
     fn projected_area(r: f64) -> f64;
     /// A vector from its components; `None` if the slice has the wrong length.
+    #[inline]
     fn from_slice(c: &[f64]) -> Option<Self::Vector>;
     /// Components padded to three (z = 0 in 2D), for VTK.
+    #[inline]
     fn to_xyz(v: Self::Vector) -> [f64; 3];
     /// Angular velocity padded to three (about z in 2D), for VTK.
+    #[inline]
     fn angular_to_xyz(w: Self::Angular) -> [f64; 3];
 
     /// |a|².
+    #[inline]
     fn norm2(a: Self::Vector) -> f64 {
         Self::dot(a, a)
     }
@@ -101,36 +113,47 @@ impl Space for Plane {
     type Vector = Vector2<f64>;
     type Angular = f64;
 
+    #[inline]
     fn zero() -> Vector2<f64> {
         Vector2::zeros()
     }
+    #[inline]
     fn angular_zero() -> f64 {
         0.0
     }
+    #[inline]
     fn dot(a: Vector2<f64>, b: Vector2<f64>) -> f64 {
         a.x * b.x + a.y * b.y
     }
+    #[inline]
     fn spin(w: f64, r: Vector2<f64>) -> Vector2<f64> {
         Vector2::new(-w * r.y, w * r.x)
     }
+    #[inline]
     fn moment(r: Vector2<f64>, f: Vector2<f64>) -> f64 {
         r.x * f.y - r.y * f.x
     }
+    #[inline]
     fn angular_norm2(w: f64) -> f64 {
         w * w
     }
+    #[inline]
     fn volume(r: f64) -> f64 {
         std::f64::consts::PI * r * r
     }
+    #[inline]
     fn projected_area(r: f64) -> f64 {
         2.0 * r
     }
+    #[inline]
     fn from_slice(c: &[f64]) -> Option<Vector2<f64>> {
         (c.len() == 2).then(|| Vector2::new(c[0], c[1]))
     }
+    #[inline]
     fn to_xyz(v: Vector2<f64>) -> [f64; 3] {
         [v.x, v.y, 0.0]
     }
+    #[inline]
     fn angular_to_xyz(w: f64) -> [f64; 3] {
         [0.0, 0.0, w]
     }
@@ -143,36 +166,47 @@ impl Space for Space3 {
     type Vector = Vector3<f64>;
     type Angular = Vector3<f64>;
 
+    #[inline]
     fn zero() -> Vector3<f64> {
         Vector3::zeros()
     }
+    #[inline]
     fn angular_zero() -> Vector3<f64> {
         Vector3::zeros()
     }
+    #[inline]
     fn dot(a: Vector3<f64>, b: Vector3<f64>) -> f64 {
         a.x * b.x + a.y * b.y + a.z * b.z
     }
+    #[inline]
     fn spin(w: Vector3<f64>, r: Vector3<f64>) -> Vector3<f64> {
         cross(w, r)
     }
+    #[inline]
     fn moment(r: Vector3<f64>, f: Vector3<f64>) -> Vector3<f64> {
         cross(r, f)
     }
+    #[inline]
     fn angular_norm2(w: Vector3<f64>) -> f64 {
         w.x * w.x + w.y * w.y + w.z * w.z
     }
+    #[inline]
     fn volume(r: f64) -> f64 {
         4.0 / 3.0 * std::f64::consts::PI * r * r * r
     }
+    #[inline]
     fn projected_area(r: f64) -> f64 {
         std::f64::consts::PI * r * r
     }
+    #[inline]
     fn from_slice(c: &[f64]) -> Option<Vector3<f64>> {
         (c.len() == 3).then(|| Vector3::new(c[0], c[1], c[2]))
     }
+    #[inline]
     fn to_xyz(v: Vector3<f64>) -> [f64; 3] {
         [v.x, v.y, v.z]
     }
+    #[inline]
     fn angular_to_xyz(w: Vector3<f64>) -> [f64; 3] {
         [w.x, w.y, w.z]
     }
