@@ -1,10 +1,11 @@
 //! Comparison of our results with reference data: reading `series.csv` and reference tables,
-//! the dam-break error measures, and PNG plots.
+//! the dam-break error measures, the DEM cross-checks against LIGGGHTS and YADE, and PNG plots.
 
 use anyhow::{bail, Context, Result};
 use std::path::Path;
 
 pub mod dam_break;
+pub mod dem;
 pub mod plot;
 
 /// A `series.csv`: column names and rows.
