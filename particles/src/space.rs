@@ -58,37 +58,26 @@ pub trait Space: Copy + Debug + Send + Sync + Default + 'static {
     type Angular: Linear;
 
     /// The zero vector.
-    #[inline]
     fn zero() -> Self::Vector;
     /// The zero angular velocity.
-    #[inline]
     fn angular_zero() -> Self::Angular;
     /// a · b.
-    #[inline]
     fn dot(a: Self::Vector, b: Self::Vector) -> f64;
     /// ω × r: the velocity of a point at r from the centre of a body spinning at ω.
-    #[inline]
     fn spin(w: Self::Angular, r: Self::Vector) -> Self::Vector;
     /// r × f: the moment of a force f applied at r.
-    #[inline]
     fn moment(r: Self::Vector, f: Self::Vector) -> Self::Angular;
     /// |ω|².
-    #[inline]
     fn angular_norm2(w: Self::Angular) -> f64;
     /// Particle volume (area per unit thickness in 2D).
-    #[inline]
     fn volume(r: f64) -> f64;
     /// Projected area normal to a flow (length 2r per unit thickness in 2D).
-    #[inline]
     fn projected_area(r: f64) -> f64;
     /// A vector from its components; `None` if the slice has the wrong length.
-    #[inline]
     fn from_slice(c: &[f64]) -> Option<Self::Vector>;
     /// Components padded to three (z = 0 in 2D), for VTK.
-    #[inline]
     fn to_xyz(v: Self::Vector) -> [f64; 3];
     /// Angular velocity padded to three (about z in 2D), for VTK.
-    #[inline]
     fn angular_to_xyz(w: Self::Angular) -> [f64; 3];
 
     /// |a|².
