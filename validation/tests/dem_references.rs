@@ -22,6 +22,9 @@ fn reference(code: &str, file: &str) -> std::collections::BTreeMap<String, f64> 
     .unwrap()
 }
 
+/// Gap and relative normal velocity of the impacting bodies.
+type Gap = dyn Fn(&Dem<Space3>) -> (f64, f64);
+
 /// Runs a case's first impact, optionally with its restitution replaced.
 fn impact(name: &str, restitution: Option<f64>) -> (Impact, Dem<Space3>) {
     let mut c = dem::load_case(&case(name)).unwrap();
@@ -30,7 +33,7 @@ fn impact(name: &str, restitution: Option<f64>) -> (Impact, Dem<Space3>) {
     }
     let mut d: Dem<Space3> = c.config.build(&c.gravity).unwrap();
     let r = d.particles().radius[0];
-    let gap: Box<dyn Fn(&Dem<Space3>) -> (f64, f64)> = if d.particles().len() == 1 {
+    let gap: Box<Gap> = if d.particles().len() == 1 {
         Box::new(move |d| (d.particles().x[0].z - r, d.particles().v[0].z))
     } else {
         Box::new(move |d| {
