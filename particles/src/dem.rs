@@ -60,8 +60,9 @@ pub struct Dem<S: Space> {
     wall_touching: Vec<bool>,
 }
 
-/// Minimum work per rayon task (particles or contacts).
-const CHUNK: usize = 512;
+/// Minimum work per rayon task (particles or contacts): large enough that a task costs
+/// several microseconds, so that waking a second thread pays.
+const CHUNK: usize = 1024;
 
 impl<S: Space> Dem<S> {
     /// A solver over `particles`; builds the neighbour lists and evaluates the initial forces
@@ -178,29 +179,23 @@ impl<S: Space> Dem<S> {
         }
     }
 
+    /// Half kick. Serial: a few flops per particle cost less than waking a second thread.
     fn kick(&mut self, h: f64) {
         let p = &mut self.state.particles;
-        let (v, w) = (&mut p.v, &mut p.w);
-        v.par_iter_mut()
-            .zip(w.par_iter_mut())
-            .zip(p.force.par_iter().zip(p.torque.par_iter()))
-            .zip(p.mass.par_iter().zip(p.inertia.par_iter()))
-            .zip(p.class.par_iter())
-            .with_min_len(CHUNK)
-            .for_each(|((((v, w), (&f, &t)), (&m, &i)), &class)| {
-                *v += f * (h / m);
-                if class == Class::Macroscopic {
-                    *w += t * (h / i);
-                }
-            });
+        for i in 0..p.len() {
+            p.v[i] += p.force[i] * (h / p.mass[i]);
+            if p.class[i] == Class::Macroscopic {
+                p.w[i] += p.torque[i] * (h / p.inertia[i]);
+            }
+        }
     }
 
+    /// Drift of the particles and the walls (serial, as the kick).
     fn drift(&mut self, h: f64) {
         let p = &mut self.state.particles;
-        p.x.par_iter_mut()
-            .zip(p.v.par_iter())
-            .with_min_len(CHUNK)
-            .for_each(|(x, &v)| *x += v * h);
+        for (x, &v) in p.x.iter_mut().zip(&p.v) {
+            *x += v * h;
+        }
         for (w, o) in self.walls.iter_mut().zip(&mut self.state.wall_offsets) {
             *o += w.velocity * h;
             w.offset = *o;
@@ -249,7 +244,7 @@ impl<S: Space> Dem<S> {
                 let (ri, rj) = (p.radius[i], p.radius[j]);
                 let sum = ri + rj;
                 if dist2 >= sum * sum {
-                    *out = none;
+                    // `out` is read only where `touching`.
                     *touching = false;
                     *shear = S::zero();
                     return;
@@ -294,7 +289,6 @@ impl<S: Space> Dem<S> {
                 let wall = &walls[w as usize];
                 let r = p.radius[i];
                 let Some(wt) = wall.touch(p.x[i], r) else {
-                    *out = none;
                     *touching = false;
                     *shear = S::zero();
                     return;

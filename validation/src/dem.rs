@@ -11,15 +11,7 @@ use particles::contact::hertz;
 use particles::material::PairCoefficients;
 use particles::{Dem, DemConfig, Space};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-
-/// The repository root (the validation crate's parent).
-pub fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("validation/ has a parent")
-        .to_path_buf()
-}
+use std::path::Path;
 
 /// A particle scene: its `[particles]` table, gravity and `[time] end`.
 pub struct Case {

@@ -8,12 +8,14 @@ use std::path::PathBuf;
 use validation::dem::{self, rel, Impact};
 
 fn case(name: &str) -> PathBuf {
-    dem::root().join("cases").join(format!("{name}.toml"))
+    validation::workspace_root()
+        .join("cases")
+        .join(format!("{name}.toml"))
 }
 
 fn reference(code: &str, file: &str) -> std::collections::BTreeMap<String, f64> {
     dem::read_quantities(
-        &dem::root()
+        &validation::workspace_root()
             .join("validation")
             .join(code)
             .join("out")
@@ -108,7 +110,7 @@ fn two_spheres_head_on_against_liggghts_yade_and_hertz() {
 fn settling_bed_starts_where_the_references_start() {
     let c = dem::load_case(&case("settling_bed")).unwrap();
     let d: Dem<Space3> = c.config.build(&c.gravity).unwrap();
-    let path = dem::root().join("validation/dem_inputs/settling_bed_initial.csv");
+    let path = validation::workspace_root().join("validation/dem_inputs/settling_bed_initial.csv");
     let text = std::fs::read_to_string(path).unwrap();
     let mut n = 0;
     for (i, line) in text.lines().skip(1).enumerate() {

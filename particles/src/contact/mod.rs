@@ -115,7 +115,7 @@ pub struct Evaluation {
 }
 
 /// One contact's force and torques; updates its shear history.
-#[inline]
+#[inline(always)]
 pub fn interact<S: Space>(
     law: &ContactLaw,
     c: &PairCoefficients,
