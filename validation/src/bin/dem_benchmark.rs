@@ -261,7 +261,7 @@ fn main() -> Result<()> {
         "wall time of the stepping, s",
         "|z_cm / z_cm,ref - 1|",
         &curves,
-        true,
+        false,
     )?;
     println!("wrote {}", args.out.display());
     Ok(())
