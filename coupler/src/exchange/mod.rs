@@ -1,0 +1,129 @@
+//! The fluid–particle exchange: the message layout ([`protocol`]) and two transports with the
+//! same behaviour, shared memory between processes ([`shm`], iceoryx2) and a channel within
+//! one process ([`local`], for tests). Both ends speak strictly in turn (every message from the
+//! fluid is answered before the next is sent), so at most one message is in flight per
+//! direction and nothing can be overwritten; every wait has a deadline.
+
+pub mod local;
+pub mod protocol;
+pub mod shm;
+
+pub use protocol::{Header, Kind};
+use std::time::Duration;
+use thiserror::Error;
+
+/// What can go wrong in an exchange.
+#[derive(Debug, Error)]
+pub enum ExchangeError {
+    /// The peer did not answer in time.
+    #[error("no message from the {peer} process within {seconds} s (waiting for {waiting_for})")]
+    Timeout {
+        /// Which process.
+        peer: &'static str,
+        /// The deadline, s.
+        seconds: f64,
+        /// What was expected.
+        waiting_for: String,
+    },
+    /// The peer went away.
+    #[error("the {peer} process is gone")]
+    PeerGone {
+        /// Which process.
+        peer: &'static str,
+    },
+    /// A message that breaks the protocol.
+    #[error("protocol error: {0}")]
+    Protocol(String),
+    /// The shared-memory layer failed.
+    #[error("shared memory (iceoryx2): {0}")]
+    Ipc(String),
+}
+
+/// Which side of the exchange an end is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// The fluid process.
+    Fluid,
+    /// The particle process.
+    Particles,
+}
+
+impl Side {
+    /// The other side.
+    pub fn peer(self) -> Side {
+        match self {
+            Side::Fluid => Side::Particles,
+            Side::Particles => Side::Fluid,
+        }
+    }
+
+    /// Name in messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Side::Fluid => "fluid",
+            Side::Particles => "particle",
+        }
+    }
+}
+
+/// One end of the exchange.
+pub trait Transport {
+    /// Sends a message; the transport sets `sequence` and `checksum`.
+    fn send(&mut self, header: Header, payload: &[f64]) -> Result<(), ExchangeError>;
+    /// Waits at most `timeout` for the next message and copies its payload into `payload`.
+    fn receive(
+        &mut self,
+        timeout: Duration,
+        payload: &mut Vec<f64>,
+    ) -> Result<Header, ExchangeError>;
+}
+
+/// Sequence and checksum bookkeeping shared by the transports.
+#[derive(Debug, Default)]
+pub(crate) struct Sequencer {
+    sent: u64,
+    received: u64,
+}
+
+impl Sequencer {
+    /// Stamps an outgoing header.
+    pub(crate) fn stamp(&mut self, mut header: Header, payload: &[f64]) -> Header {
+        self.sent += 1;
+        header.sequence = self.sent;
+        header.checksum = protocol::checksum(payload);
+        header
+    }
+
+    /// Checks an incoming message.
+    pub(crate) fn check(&mut self, header: &Header, payload: &[f64]) -> Result<(), ExchangeError> {
+        self.received += 1;
+        if header.sequence != self.received {
+            return Err(ExchangeError::Protocol(format!(
+                "message {} arrived when {} was expected (a message was lost or repeated)",
+                header.sequence, self.received
+            )));
+        }
+        if header.kind().is_none() {
+            return Err(ExchangeError::Protocol(format!(
+                "unknown message kind {}",
+                header.kind
+            )));
+        }
+        if payload.len() != header.payload_len() {
+            return Err(ExchangeError::Protocol(format!(
+                "message {} announces {} × {} values but carries {}",
+                header.sequence,
+                header.records,
+                header.fields,
+                payload.len()
+            )));
+        }
+        if protocol::checksum(payload) != header.checksum {
+            return Err(ExchangeError::Protocol(format!(
+                "message {} fails its checksum",
+                header.sequence
+            )));
+        }
+        Ok(())
+    }
+}

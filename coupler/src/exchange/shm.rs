@@ -1,0 +1,198 @@
+//! The shared-memory transport (iceoryx2 0.10): one publish–subscribe service of `[f64]` with
+//! the [`Header`] as user header per direction, each paired with an event service so that a
+//! waiting side sleeps in the kernel instead of spinning. Service names start with the run id,
+//! so parallel runs never meet. A dead peer is not announced by iceoryx2: a waiting side cleans
+//! up dead nodes about once a second and reports the peer gone when its publisher disappears,
+//! and otherwise gives up at its deadline.
+
+use super::{ExchangeError, Header, Sequencer, Side, Transport};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+use std::time::{Duration, Instant};
+
+type Pub = Publisher<ipc::Service, [f64], Header>;
+type Sub = Subscriber<ipc::Service, [f64], Header>;
+type Factory = PubSubFactory<ipc::Service, [f64], Header>;
+
+/// The service names of a run: (fluid → particles, particles → fluid).
+pub fn service_names(run_id: &str) -> (String, String) {
+    (
+        format!("{run_id}/fluid_to_particles"),
+        format!("{run_id}/particles_to_fluid"),
+    )
+}
+
+/// One end of a shared-memory exchange.
+pub struct ShmEnd {
+    side: Side,
+    node: Node<ipc::Service>,
+    outgoing: Factory,
+    incoming: Factory,
+    publisher: Pub,
+    subscriber: Sub,
+    notifier: Notifier<ipc::Service>,
+    listener: Listener<ipc::Service>,
+    seq: Sequencer,
+    connect_timeout: Duration,
+    peer_seen: bool,
+}
+
+fn ipc<E: std::fmt::Debug>(what: &str) -> impl Fn(E) -> ExchangeError + '_ {
+    move |e| ExchangeError::Ipc(format!("{what}: {e:?}"))
+}
+
+impl ShmEnd {
+    /// Opens this side's end of run `run_id`'s exchange. `records_hint` sizes the first
+    /// buffers (they grow by powers of two). A first `send` waits at most `connect_timeout`
+    /// for the peer to subscribe.
+    pub fn open(
+        run_id: &str,
+        side: Side,
+        values_hint: usize,
+        connect_timeout: Duration,
+    ) -> Result<ShmEnd, ExchangeError> {
+        // iceoryx2 warns about its missing config file otherwise.
+        set_log_level(LogLevel::Error);
+        let node = NodeBuilder::new()
+            .create::<ipc::Service>()
+            .map_err(ipc("creating the node"))?;
+        // Resources left by processes of crashed earlier runs.
+        let _ = node.try_cleanup_dead_nodes();
+        let (f2p, p2f) = service_names(run_id);
+        let (out_name, in_name) = match side {
+            Side::Fluid => (f2p, p2f),
+            Side::Particles => (p2f, f2p),
+        };
+        let pubsub = |name: &str| -> Result<Factory, ExchangeError> {
+            let service_name: ServiceName = name.try_into().map_err(ipc("service name"))?;
+            node.service_builder(&service_name)
+                .publish_subscribe::<[f64]>()
+                .user_header::<Header>()
+                .enable_safe_overflow(false)
+                .subscriber_max_buffer_size(4)
+                .history_size(0)
+                .max_publishers(1)
+                .max_subscribers(1)
+                .open_or_create()
+                .map_err(ipc("opening the service"))
+        };
+        let event = |name: &str| {
+            let service_name: ServiceName = name.try_into().map_err(ipc("service name"))?;
+            node.service_builder(&service_name)
+                .event()
+                .open_or_create()
+                .map_err(ipc("opening the event service"))
+        };
+        let outgoing = pubsub(&out_name)?;
+        let incoming = pubsub(&in_name)?;
+        let publisher = outgoing
+            .publisher_builder()
+            .initial_max_slice_len(values_hint.max(1))
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(ipc("creating the publisher"))?;
+        let subscriber = incoming
+            .subscriber_builder()
+            .create()
+            .map_err(ipc("creating the subscriber"))?;
+        let notifier = event(&out_name)?
+            .notifier_builder()
+            .create()
+            .map_err(ipc("creating the notifier"))?;
+        let listener = event(&in_name)?
+            .listener_builder()
+            .create()
+            .map_err(ipc("creating the listener"))?;
+        Ok(ShmEnd {
+            side,
+            node,
+            outgoing,
+            incoming,
+            publisher,
+            subscriber,
+            notifier,
+            listener,
+            seq: Sequencer::default(),
+            connect_timeout,
+            peer_seen: false,
+        })
+    }
+
+    fn peer(&self) -> &'static str {
+        self.side.peer().name()
+    }
+}
+
+impl Transport for ShmEnd {
+    fn send(&mut self, header: Header, payload: &[f64]) -> Result<(), ExchangeError> {
+        // A sample sent before the peer subscribed is lost: wait for the subscription.
+        let start = Instant::now();
+        while self.outgoing.dynamic_config().number_of_subscribers() == 0 {
+            if self.peer_seen {
+                return Err(ExchangeError::PeerGone { peer: self.peer() });
+            }
+            if start.elapsed() > self.connect_timeout {
+                return Err(ExchangeError::Timeout {
+                    peer: self.peer(),
+                    seconds: self.connect_timeout.as_secs_f64(),
+                    waiting_for: "it to connect".into(),
+                });
+            }
+            std::thread::sleep(Duration::from_micros(200));
+        }
+        self.peer_seen = true;
+        let header = self.seq.stamp(header, payload);
+        let mut sample = self
+            .publisher
+            .loan_slice_uninit(payload.len())
+            .map_err(ipc("loaning a sample"))?;
+        *sample.user_header_mut() = header;
+        let sample = sample.write_from_slice(payload);
+        sample.send().map_err(ipc("sending"))?;
+        self.notifier.notify().map_err(ipc("notifying"))?;
+        Ok(())
+    }
+
+    fn receive(
+        &mut self,
+        timeout: Duration,
+        payload: &mut Vec<f64>,
+    ) -> Result<Header, ExchangeError> {
+        let start = Instant::now();
+        let mut last_cleanup = start;
+        loop {
+            if let Some(sample) = self.subscriber.receive().map_err(ipc("receiving"))? {
+                let header = *sample.user_header();
+                payload.clear();
+                payload.extend_from_slice(sample.payload());
+                drop(sample);
+                self.seq.check(&header, payload)?;
+                self.peer_seen = true;
+                return Ok(header);
+            }
+            let elapsed = start.elapsed();
+            if elapsed >= timeout {
+                return Err(ExchangeError::Timeout {
+                    peer: self.peer(),
+                    seconds: timeout.as_secs_f64(),
+                    waiting_for: "its next message".into(),
+                });
+            }
+            if last_cleanup.elapsed() > Duration::from_secs(1) {
+                last_cleanup = Instant::now();
+                let _ = self.node.try_cleanup_dead_nodes();
+                if self.peer_seen && self.incoming.dynamic_config().number_of_publishers() == 0 {
+                    return Err(ExchangeError::PeerGone { peer: self.peer() });
+                }
+            }
+            let wait = (timeout - elapsed).min(Duration::from_millis(250));
+            self.listener
+                .timed_wait(|_| {}, wait)
+                .map_err(ipc("waiting for an event"))?;
+        }
+    }
+}
