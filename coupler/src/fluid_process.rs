@@ -2,7 +2,11 @@
 //! and reports progress to the supervising coupler on standard output, one line per step:
 //! `progress <t> <step> <dt> <iterations>`, then `done`.
 
-use crate::output::{self, IterationStats, PhaseSeconds, Row, Series, SolverStats, Summary};
+use crate::exchange::Transport;
+use crate::output::{
+    self, CouplingStats, IterationStats, PhaseSeconds, Row, Series, SolverStats, Summary,
+};
+use crate::particle_link::ParticleLink;
 use crate::scene::Scene;
 use anyhow::{Context, Result};
 use fluid::FluidSolver;
@@ -10,12 +14,29 @@ use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
-/// Runs the fluid of `scene`, writing into `out`. `summary.json` is written on every path: with
-/// status `"failed"` and the error when the run stops early.
-pub fn run(scene: &Scene, out: &Path, run_id: &str) -> Result<()> {
+/// Runs the fluid of `scene`, writing into `out`; with `link`, coupled to the particle process
+/// at its other end (every wait bounded by `timeout`). `summary.json` is written on every path:
+/// with status `"failed"` and the error when the run stops early.
+pub fn run(
+    scene: &Scene,
+    out: &Path,
+    run_id: &str,
+    link: Option<&mut dyn Transport>,
+    timeout: std::time::Duration,
+    progress: bool,
+) -> Result<()> {
     let started = Instant::now();
     let mut summary_written = false;
-    let result = run_inner(scene, out, run_id, started, &mut summary_written);
+    let result = run_inner(
+        scene,
+        out,
+        run_id,
+        started,
+        &mut summary_written,
+        link,
+        timeout,
+        progress,
+    );
     if let Err(e) = &result {
         if !summary_written {
             let mut s = Summary::failed(scene.name(), run_id, format!("{e:#}"));
@@ -33,10 +54,24 @@ fn run_inner(
     run_id: &str,
     started: Instant,
     summary_written: &mut bool,
+    link: Option<&mut dyn Transport>,
+    timeout: std::time::Duration,
+    progress: bool,
 ) -> Result<()> {
     let cfg = scene.fluid.clone().context("the scene has no fluid")?;
+    let spacing = cfg.spacing;
     let mut solver = FluidSolver::new(cfg, &scene.walls, scene.gravity_2d())?;
-    let names: Vec<&str> = scene.probes.iter().map(|p| p.name()).collect();
+    let particle_probes = scene.particles.as_ref().map_or(0, |p| p.probes.len());
+    let gravity_speed = (solver.gravity.norm() * spacing).sqrt();
+    let mut link = match link {
+        Some(t) => Some(
+            ParticleLink::begin(t, timeout, gravity_speed, particle_probes)
+                .context("starting the exchange with the particle process")?,
+        ),
+        None => None,
+    };
+    let names = scene.probe_names();
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
     let mut series = Series::create(out, &names)?;
     let mut summary = Summary::new(scene.name(), run_id);
     summary.nodes.initial = solver.nodes.len();
@@ -72,7 +107,13 @@ fn run_inner(
     let result: Result<()> = (|| {
         while solver.t < t_end * (1.0 - 1e-12) {
             let limit = (t_end - solver.t).min(next_frame - solver.t);
-            let r = solver.step(limit)?;
+            let r = match &mut link {
+                Some(l) => {
+                    l.next_frame = if interval > 0.0 { next_frame } else { t_end };
+                    solver.step_coupled(limit, l)?
+                }
+                None => solver.step(limit)?,
+            };
             node_steps += solver.nodes.len() as f64;
             iterations.push(r.iterations);
             summary.steps += 1;
@@ -99,11 +140,15 @@ fn run_inner(
             ns.max_isolated = ns.max_isolated.max(r.isolated);
 
             let t0 = Instant::now();
-            let probes: Vec<f64> = scene
+            let mut probes: Vec<f64> = scene
                 .probes
                 .iter()
                 .map(|p| p.evaluate(&solver.nodes, &solver.mesh))
                 .collect();
+            let particle_ke = link.as_ref().map_or(0.0, |l| l.last_ack[0]);
+            if let Some(l) = &link {
+                probes.extend_from_slice(&l.last_ack[1..]);
+            }
             series.write(
                 &Row {
                     t: solver.t,
@@ -111,7 +156,7 @@ fn run_inner(
                     newton_iterations: r.iterations,
                     fluid_volume: r.volume,
                     fluid_kinetic_energy: solver.kinetic_energy(),
-                    particle_kinetic_energy: 0.0,
+                    particle_kinetic_energy: particle_ke,
                 },
                 &probes,
             )?;
@@ -123,17 +168,25 @@ fn run_inner(
                     next_frame += interval;
                 }
             }
-            let mut lock = stdout.lock();
-            writeln!(
-                lock,
-                "progress {} {} {} {}",
-                solver.t, summary.steps, r.dt, r.iterations
-            )?;
-            lock.flush()?;
+            if progress {
+                let mut lock = stdout.lock();
+                writeln!(
+                    lock,
+                    "progress {} {} {} {}",
+                    solver.t, summary.steps, r.dt, r.iterations
+                )?;
+                lock.flush()?;
+            }
         }
         Ok(())
     })();
 
+    // End the exchange (a failed run leaves it to the supervisor to stop the particles).
+    let mut dem = (0.0, 0.0);
+    let result = match (&mut link, result) {
+        (Some(l), Ok(())) => l.shutdown().map(|d| dem = d).map_err(anyhow::Error::from),
+        (_, r) => r,
+    };
     // The summary is written whether the run completed or failed.
     iterations.sort_unstable();
     let n = iterations.len();
@@ -157,16 +210,35 @@ fn run_inner(
         remesh: times.remesh,
         assemble: times.assemble,
         solve: times.solve,
-        dem: 0.0,
-        exchange: 0.0,
+        dem: dem.0,
+        exchange: link.as_ref().map_or(0.0, |l| (l.seconds - dem.0).max(0.0)),
         output: output_seconds,
     };
+    if let Some(l) = &link {
+        summary.particle_count = l.n;
+        summary.coupling = Some(CouplingStats {
+            rollbacks: l.rollbacks,
+            exchange_wait_seconds: l.seconds,
+            dem_seconds: dem.0,
+            dem_steps: dem.1 as u64,
+            particles_outside_fluid: l.outside,
+        });
+    }
     let fs = solver.factor_stats();
     summary.linear_solver = SolverStats {
         symbolic_analyses: fs.symbolic_count,
         symbolic_reused: fs.symbolic_reused,
         lu_fallbacks: fs.lu_fallbacks,
     };
+    if let (Some(l), Some(cfg)) = (&link, &scene.particles) {
+        for (p, v) in cfg.probes.iter().zip(&l.last_ack[1..]) {
+            summary.probes.insert(
+                p.name(),
+                serde_json::Number::from_f64(*v)
+                    .map_or(serde_json::Value::Null, serde_json::Value::Number),
+            );
+        }
+    }
     for p in &scene.probes {
         let v = p.evaluate(&solver.nodes, &solver.mesh);
         summary.probes.insert(
@@ -191,6 +263,8 @@ fn run_inner(
     output::write_summary(out, &summary)?;
     *summary_written = true;
     result?;
-    writeln!(stdout.lock(), "done")?;
+    if progress {
+        writeln!(stdout.lock(), "done")?;
+    }
     Ok(())
 }

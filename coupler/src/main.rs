@@ -5,13 +5,19 @@
 //! - [`supervise`]: starting and watching worker processes.
 //! - [`fluid_process`]: the fluid worker (the same binary in the `worker fluid` role).
 //! - [`particle_process`]: the particle worker (`worker particles`), for dry scenes.
+//! - [`coupled_particles`], [`particle_link`]: the two ends of a coupled run's exchange
+//!   ([`exchange`], from the library part of this crate).
 //! - [`output`]: `series.csv`, `summary.json`.
 
+mod coupled_particles;
 mod fluid_process;
 mod output;
+mod particle_link;
 mod particle_process;
 mod scene;
 mod supervise;
+
+pub use coupler::exchange;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -49,6 +55,10 @@ enum Cmd {
         /// Threads of the particle solver (results do not depend on it).
         #[arg(long, default_value_t = 1)]
         threads: usize,
+        /// Exchange of a coupled scene: `shm` (two processes over iceoryx2) or `local` (both
+        /// solvers in this process, for tests).
+        #[arg(long, default_value = "shm", hide = true)]
+        transport: String,
     },
     /// Check a scene file and exit.
     Check {
@@ -73,6 +83,9 @@ enum Role {
         out: PathBuf,
         #[arg(long)]
         run_id: String,
+        /// Seconds any exchange wait may take.
+        #[arg(long, default_value_t = 60.0)]
+        timeout: f64,
     },
     /// The particle solver.
     Particles {
@@ -84,6 +97,9 @@ enum Role {
         run_id: String,
         #[arg(long, default_value_t = 1)]
         threads: usize,
+        /// Seconds any exchange wait may take.
+        #[arg(long, default_value_t = 60.0)]
+        timeout: f64,
     },
 }
 
@@ -99,20 +115,27 @@ fn default_scene() -> PathBuf {
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
-        None => run(&default_scene(), None, false, 120.0, 1),
+        None => run(&default_scene(), None, false, 120.0, 1, "shm"),
         Some(Cmd::Run {
             scene,
             out,
             quiet,
             stall_timeout,
             threads,
-        }) => run(&scene, out, quiet, stall_timeout, threads),
+            transport,
+        }) => run(&scene, out, quiet, stall_timeout, threads, &transport),
         Some(Cmd::Check { scene }) => Scene::load(&scene)
             .and_then(|s| check_solvers(&s))
             .map(|_| println!("{}: ok", scene.display())),
         Some(Cmd::Worker {
-            role: Role::Fluid { scene, out, run_id },
-        }) => Scene::load(&scene).and_then(|s| fluid_process::run(&s, &out, &run_id)),
+            role:
+                Role::Fluid {
+                    scene,
+                    out,
+                    run_id,
+                    timeout,
+                },
+        }) => Scene::load(&scene).and_then(|s| fluid_worker(&s, &out, &run_id, timeout)),
         Some(Cmd::Worker {
             role:
                 Role::Particles {
@@ -120,13 +143,73 @@ fn main() {
                     out,
                     run_id,
                     threads,
+                    timeout,
                 },
-        }) => Scene::load(&scene).and_then(|s| particle_process::run(&s, &out, &run_id, threads)),
+        }) => {
+            Scene::load(&scene).and_then(|s| particle_worker(&s, &out, &run_id, threads, timeout))
+        }
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
         std::process::exit(1);
     }
+}
+
+/// The fluid process: alone, or coupled to the particle process over shared memory.
+fn fluid_worker(scene: &Scene, out: &Path, run_id: &str, timeout: f64) -> Result<()> {
+    let timeout = Duration::from_secs_f64(timeout);
+    if scene.particles.is_none() {
+        return fluid_process::run(scene, out, run_id, None, timeout, true);
+    }
+    let mut link = exchange::shm::ShmEnd::open(run_id, exchange::Side::Fluid, 1 << 16, timeout)?;
+    fluid_process::run(scene, out, run_id, Some(&mut link), timeout, true)
+}
+
+/// The particle process: a dry scene on its own, or the particle side of a coupled scene.
+fn particle_worker(
+    scene: &Scene,
+    out: &Path,
+    run_id: &str,
+    threads: usize,
+    timeout: f64,
+) -> Result<()> {
+    if scene.fluid.is_none() {
+        return particle_process::run(scene, out, run_id, threads);
+    }
+    let timeout = Duration::from_secs_f64(timeout);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start the particle solver's threads")?;
+    // The iceoryx2 ports are not `Send`: open them on the pool's thread that uses them.
+    pool.install(|| -> Result<()> {
+        let mut link =
+            exchange::shm::ShmEnd::open(run_id, exchange::Side::Particles, 1 << 16, timeout)?;
+        coupled_particles::serve::<particles::Plane>(scene, out, &mut link, timeout)
+    })?;
+    println!("done");
+    Ok(())
+}
+
+/// Both solvers of a coupled scene in this process, over channels (the test transport).
+fn run_in_process(scene: &Scene, out: &Path, run_id: &str, timeout: Duration) -> Result<()> {
+    let (mut fluid_end, mut particle_end) = exchange::local::pair();
+    let particle_scene = scene.clone();
+    let particle_out = out.to_path_buf();
+    let particles = std::thread::spawn(move || {
+        coupled_particles::serve::<particles::Plane>(
+            &particle_scene,
+            &particle_out,
+            &mut particle_end,
+            timeout,
+        )
+    });
+    let fluid = fluid_process::run(scene, out, run_id, Some(&mut fluid_end), timeout, false);
+    drop(fluid_end);
+    let particles = particles
+        .join()
+        .map_err(|_| anyhow::anyhow!("the particle thread panicked"))?;
+    fluid.and(particles)
 }
 
 /// Builds the fluid's initial cloud and the particles once, so that errors found while seeding
@@ -152,7 +235,11 @@ fn run(
     quiet: bool,
     stall_timeout: f64,
     threads: usize,
+    transport: &str,
 ) -> Result<()> {
+    if !(transport == "shm" || transport == "local") {
+        anyhow::bail!("--transport must be shm or local, got {transport:?}");
+    }
     if !(stall_timeout.is_finite() && stall_timeout > 0.0) {
         anyhow::bail!("--stall-timeout must be a positive number of seconds, got {stall_timeout}");
     }
@@ -178,21 +265,56 @@ fn run(
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let started = std::time::Instant::now();
-    let (worker, extra, per_step) = if scene.fluid.is_some() {
-        (supervise::Worker::Fluid, vec![], "iterations")
-    } else {
-        (
-            supervise::Worker::Particles,
-            vec!["--threads".to_string(), threads.to_string()],
+    // A worker gives up waiting for its peer well before the supervisor gives up on it, so the
+    // error that reaches the user is the worker's own.
+    let wait = format!("{}", 0.5 * stall_timeout);
+    let threads = threads.to_string();
+    let (workers, per_step) = match (scene.fluid.is_some(), scene.particles.is_some()) {
+        (true, false) => (vec![(supervise::Worker::Fluid, vec![])], "iterations"),
+        (false, _) => (
+            vec![(
+                supervise::Worker::Particles,
+                vec!["--threads".to_string(), threads],
+            )],
             "DEM steps",
-        )
+        ),
+        (true, true) => (
+            vec![
+                (
+                    supervise::Worker::Fluid,
+                    vec!["--timeout".to_string(), wait.clone()],
+                ),
+                (
+                    supervise::Worker::Particles,
+                    vec![
+                        "--threads".to_string(),
+                        threads,
+                        "--timeout".to_string(),
+                        wait,
+                    ],
+                ),
+            ],
+            "iterations",
+        ),
     };
-    let result = supervise::run_worker(
-        worker,
+    if transport == "local" && workers.len() == 2 {
+        let r = run_in_process(
+            &scene,
+            &out,
+            &run_id,
+            Duration::from_secs_f64(0.5 * stall_timeout),
+        );
+        if r.is_ok() && !quiet {
+            print_summary(&out, started.elapsed().as_secs_f64());
+        }
+        return r;
+    }
+    exchange::shm::cleanup_stale();
+    let result = supervise::run_workers(
+        &workers,
         scene_path,
         &out,
         &run_id,
-        &extra,
         Duration::from_secs_f64(stall_timeout),
         |p| {
             bar.set_position((1000.0 * p.t / t_end).round() as u64);
@@ -203,6 +325,8 @@ fn run(
         },
     );
     bar.finish_and_clear();
+    // Shared-memory resources of a worker that died are removed now, not at the next run.
+    exchange::shm::cleanup_stale();
     result?;
     if !quiet {
         print_summary(&out, started.elapsed().as_secs_f64());

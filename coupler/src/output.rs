@@ -132,6 +132,9 @@ pub struct Summary {
     /// Particle solver statistics (scenes with particles).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub particles: Option<ParticleStats>,
+    /// Fluid–particle exchange statistics (coupled scenes).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coupling: Option<CouplingStats>,
     /// Final value of every probe.
     pub probes: serde_json::Map<String, serde_json::Value>,
 }
@@ -151,6 +154,21 @@ pub struct ParticleStats {
     pub threads: usize,
     /// Particles times DEM steps per second of the `dem` phase.
     pub particle_steps_per_second: f64,
+}
+
+/// Exchange statistics of a coupled run.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct CouplingStats {
+    /// Step attempts rejected by the fluid, for which the particles rolled back.
+    pub rollbacks: usize,
+    /// Time the fluid spent in the exchange, waiting for the particles included, s.
+    pub exchange_wait_seconds: f64,
+    /// Time the particle process spent in DEM sub-steps, s.
+    pub dem_seconds: f64,
+    /// DEM sub-steps taken (every Newton iteration redoes the step's sub-steps).
+    pub dem_steps: u64,
+    /// Particles outside the fluid at the last iteration.
+    pub particles_outside_fluid: usize,
 }
 
 /// Newton iteration statistics.
@@ -251,6 +269,7 @@ impl Summary {
             linear_solver: SolverStats::default(),
             particle_count: 0,
             particles: None,
+            coupling: None,
             probes: serde_json::Map::new(),
         }
     }

@@ -89,6 +89,23 @@ impl Scene {
         [self.gravity[0], self.gravity[1]]
     }
 
+    /// The particle table as the particle solver runs it: in a scene with fluid, the fluid's
+    /// walls are particle walls too (polylines of the first material).
+    pub fn particle_config(&self) -> Option<DemConfig> {
+        let mut cfg = self.particles.clone()?;
+        if self.fluid.is_some() {
+            for w in &self.walls {
+                cfg.walls.push(particles::config::WallConfig::Polyline {
+                    points: w.polyline.iter().map(|p| p.to_vec()).collect(),
+                    closed: false,
+                    velocity: Some(w.velocity.to_vec()),
+                    material: None,
+                });
+            }
+        }
+        Some(cfg)
+    }
+
     /// All `series.csv` probe columns: the fluid's, then the particles'.
     pub fn probe_names(&self) -> Vec<String> {
         let mut names: Vec<String> = self.probes.iter().map(|p| p.name().to_string()).collect();
@@ -135,12 +152,16 @@ impl Scene {
             fluid::config::positive("time.step", step)?;
         }
         match (&self.fluid, &self.particles) {
-            (None, None) => bail!(
-                "invalid scene: there is neither a `[fluid]` nor a `[particles]` table"
-            ),
-            (Some(_), Some(_)) => bail!(
-                "invalid scene: fluid and particles together need the coupled solver, which is not built yet (issue 4); run them as separate scenes"
-            ),
+            (None, None) => {
+                bail!("invalid scene: there is neither a `[fluid]` nor a `[particles]` table")
+            }
+            (Some(fluid), Some(_)) => {
+                if self.dimension != 2 {
+                    bail!("invalid scene field `dimension`: coupled scenes are 2D (the fluid has no 3D mesher yet)");
+                }
+                fluid.validate(&self.walls)?;
+                check_walls_do_not_overlap(&self.walls)?;
+            }
             (Some(fluid), None) => {
                 if self.dimension != 2 {
                     bail!("invalid scene field `dimension`: the fluid solver is 2D only (3D needs a tetrahedral mesher)");

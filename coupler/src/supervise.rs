@@ -53,94 +53,129 @@ impl Worker {
     }
 }
 
-/// Starts the `worker` process for `scene` writing into `out` (with `extra` arguments), then
-/// waits for it, calling `on_progress` for each reported step. A worker silent for longer than
-/// `stall` is killed.
-pub fn run_worker(
-    worker: Worker,
+/// Starts the `workers` (each with its extra arguments) for `scene` writing into `out`, then
+/// waits for all of them, calling `on_progress` for each step the first one reports. If one
+/// fails, the others are stopped and the error names it, with the last lines of its standard
+/// error. If none says anything for longer than `stall`, all are stopped.
+pub fn run_workers(
+    workers: &[(Worker, Vec<String>)],
     scene: &Path,
     out: &Path,
     run_id: &str,
-    extra: &[String],
     stall: Duration,
     mut on_progress: impl FnMut(Progress),
 ) -> Result<()> {
     let exe = std::env::current_exe().context("cannot locate the coupler executable")?;
-    let role = worker.role();
-    let mut child = Command::new(exe)
-        .args(["worker", role, "--run-id", run_id, "--out"])
-        .arg(out)
-        .arg("--scene")
-        .arg(scene)
-        .args(extra)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .with_context(|| format!("cannot start the {role} process"))?;
-    let stdout = child.stdout.take().unwrap();
-    let mut stderr = child.stderr.take().unwrap();
-    let err_reader = std::thread::spawn(move || {
-        let mut s = String::new();
-        let _ = stderr.read_to_string(&mut s);
-        s
-    });
-    let (tx, rx) = mpsc::channel::<String>();
-    std::thread::spawn(move || {
-        for line in BufReader::new(stdout).lines() {
-            let Ok(line) = line else { break };
-            if tx.send(line).is_err() {
-                break;
+    let (tx, rx) = mpsc::channel::<(usize, Option<String>)>();
+    let mut children: Vec<Child> = Vec::new();
+    let mut stderr_readers = Vec::new();
+    for (k, (worker, extra)) in workers.iter().enumerate() {
+        let role = worker.role();
+        let spawned = Command::new(&exe)
+            .args(["worker", role, "--run-id", run_id, "--out"])
+            .arg(out)
+            .arg("--scene")
+            .arg(scene)
+            .args(extra)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .with_context(|| format!("cannot start the {role} process"));
+        let mut child = match spawned {
+            Ok(c) => c,
+            Err(e) => {
+                children.iter_mut().for_each(stop);
+                return Err(e);
             }
-        }
-    });
-    let mut done = false;
-    let silent_for = |what: &str, child: &mut Child| -> anyhow::Error {
-        stop(child);
-        anyhow::anyhow!(
-            "the {role} process {what} for {} s and was stopped",
-            stall.as_secs_f64()
-        )
-    };
-    loop {
-        match rx.recv_timeout(stall) {
-            Ok(line) => {
-                if line == "done" {
-                    done = true;
-                } else if let Some(p) = parse_progress(&line) {
-                    on_progress(p);
+        };
+        let stdout = child.stdout.take().unwrap();
+        let mut stderr = child.stderr.take().unwrap();
+        stderr_readers.push(Some(std::thread::spawn(move || {
+            let mut s = String::new();
+            let _ = stderr.read_to_string(&mut s);
+            s
+        })));
+        let tx = tx.clone();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stdout).lines() {
+                let Ok(line) = line else { break };
+                if tx.send((k, Some(line))).is_err() {
+                    return;
                 }
             }
-            Err(mpsc::RecvTimeoutError::Disconnected) => break,
-            Err(mpsc::RecvTimeoutError::Timeout) => {
-                let e = silent_for("reported nothing", &mut child);
-                return Err(with_stderr(e, err_reader));
+            let _ = tx.send((k, None));
+        });
+        children.push(child);
+    }
+    drop(tx);
+    let n = children.len();
+    let mut done = vec![false; n];
+    let mut finished = vec![false; n];
+    let fail = |children: &mut Vec<Child>,
+                readers: &mut Vec<Option<std::thread::JoinHandle<String>>>,
+                k: usize,
+                e: anyhow::Error|
+     -> anyhow::Error {
+        children.iter_mut().for_each(stop);
+        let reader = readers[k].take();
+        match reader {
+            Some(r) => with_stderr(e, r),
+            None => e,
+        }
+    };
+    while finished.iter().any(|f| !f) {
+        match rx.recv_timeout(stall) {
+            Ok((k, Some(line))) => {
+                if line == "done" {
+                    done[k] = true;
+                } else if k == 0 {
+                    if let Some(p) = parse_progress(&line) {
+                        on_progress(p);
+                    }
+                }
+            }
+            Ok((k, None)) => {
+                // Worker k closed its output: it is exiting. Wait for it, but not forever.
+                let role = workers[k].0.role();
+                let deadline = std::time::Instant::now() + stall;
+                let status = loop {
+                    if let Some(status) = children[k]
+                        .try_wait()
+                        .with_context(|| format!("waiting for the {role} process"))?
+                    {
+                        break status;
+                    }
+                    if std::time::Instant::now() > deadline {
+                        let e = anyhow::anyhow!(
+                            "the {role} process closed its output but did not exit for {} s and was stopped",
+                            stall.as_secs_f64()
+                        );
+                        return Err(fail(&mut children, &mut stderr_readers, k, e));
+                    }
+                    std::thread::sleep(Duration::from_millis(5));
+                };
+                if !(status.success() && done[k]) {
+                    let e = anyhow::anyhow!("the {role} process failed ({status})");
+                    return Err(fail(&mut children, &mut stderr_readers, k, e));
+                }
+                finished[k] = true;
+            }
+            Err(_) => {
+                let k = finished.iter().position(|f| !f).unwrap_or(0);
+                let e = anyhow::anyhow!(
+                    "the {} process reported nothing for {} s and was stopped",
+                    workers[k].0.role(),
+                    stall.as_secs_f64()
+                );
+                return Err(fail(&mut children, &mut stderr_readers, k, e));
             }
         }
     }
-    // Standard output is closed: the worker is exiting. Wait for it, but not forever.
-    let deadline = std::time::Instant::now() + stall;
-    let status = loop {
-        if let Some(status) = child
-            .try_wait()
-            .with_context(|| format!("waiting for the {role} process"))?
-        {
-            break status;
-        }
-        if std::time::Instant::now() > deadline {
-            let e = silent_for("closed its output but did not exit", &mut child);
-            return Err(with_stderr(e, err_reader));
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    };
-    if status.success() && done {
-        let _ = err_reader.join();
-        return Ok(());
+    for r in stderr_readers.iter_mut().filter_map(Option::take) {
+        let _ = r.join();
     }
-    Err(with_stderr(
-        anyhow::anyhow!("the {role} process failed ({status})"),
-        err_reader,
-    ))
+    Ok(())
 }
 
 /// Appends the last lines the worker wrote to standard error.

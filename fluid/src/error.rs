@@ -53,4 +53,7 @@ pub enum FluidError {
         /// The underlying error.
         detail: String,
     },
+    /// The fluid–particle coupling failed.
+    #[error("coupling: {0}")]
+    Coupling(String),
 }

@@ -11,6 +11,8 @@
 //!   assembly ([`fic::assembly`]), Sections 6–8.
 //! - [`linear`]: sparse Cholesky with symbolic reuse (faer).
 //! - [`solver`]: the time step, Section 9 Steps 1–8 and Remark 9.
+//! - [`coupling`]: the fluid side of the particle coupling (fields at particles, n_f and f^pf
+//!   per node, the hook of Steps 5–7).
 //! - [`probes`]: quantities a scene asks to record (pressure at a point, front position, ...).
 //! - [`vtk`]: ParaView output (`.vtu` per frame, `.pvd` series).
 #![warn(missing_docs)]
@@ -18,6 +20,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod config;
+pub mod coupling;
 pub mod error;
 pub mod fic;
 pub mod linear;

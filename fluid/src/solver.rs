@@ -119,6 +119,8 @@ pub struct FluidSolver {
     mesh_positions: Vec<Vec2>,
     /// Current time, s.
     pub t: f64,
+    /// Accepted steps so far.
+    pub steps: u64,
     /// Phase times.
     pub times: PhaseTimes,
     /// Linear solvers (symbolic reuse statistics live here).
@@ -178,6 +180,7 @@ impl FluidSolver {
             nodes,
             mesh,
             t: 0.0,
+            steps: 0,
             times: PhaseTimes::default(),
             velocity_solver: SpdSolver::default(),
             pressure_solver: SpdSolver::default(),
@@ -273,6 +276,16 @@ impl FluidSolver {
 
     /// Advances one step of at most `dt_limit` seconds (the caller's end time or output time).
     pub fn step(&mut self, dt_limit: f64) -> Result<StepReport, FluidError> {
+        self.step_coupled(dt_limit, &mut crate::coupling::NoCoupling)
+    }
+
+    /// [`FluidSolver::step`] with particles: `coupling` exchanges with them in every Newton
+    /// iteration (Steps 5–7), and commits or rolls them back with the step.
+    pub fn step_coupled(
+        &mut self,
+        dt_limit: f64,
+        coupling: &mut dyn crate::coupling::Coupling,
+    ) -> Result<StepReport, FluidError> {
         let mut report = StepReport {
             volume_before_remesh: self.volume(),
             ..Default::default()
@@ -285,7 +298,13 @@ impl FluidSolver {
         let mut dt = self.time_step().min(dt_limit);
         self.save_old_state();
         for attempt in 0..MAX_ATTEMPTS {
-            let outcome = match self.newton_loop(dt) {
+            let it = crate::coupling::Iteration {
+                step: self.steps,
+                k: 0,
+                t: self.t,
+                dt,
+            };
+            let outcome = match self.newton_loop(dt, coupling) {
                 Ok(r) => self.check_step().map(|()| r),
                 // A diverging iteration is a rejected attempt like a wall crossing: redo the step
                 // with half the time step.
@@ -301,7 +320,9 @@ impl FluidSolver {
                     report.iterations = iterations;
                     report.converged = converged;
                     report.rejected = attempt;
+                    coupling.accept(it)?;
                     self.t += dt;
+                    self.steps += 1;
                     self.move_walls(dt);
                     self.commit_coupling_fields();
                     report.volume = self.volume();
@@ -312,6 +333,7 @@ impl FluidSolver {
                 }
                 Err(reason) => {
                     self.restore_old_state();
+                    coupling.reject(it, &mut self.nodes)?;
                     if attempt + 1 == MAX_ATTEMPTS {
                         return Err(FluidError::StepFailed {
                             t: self.t,
@@ -431,7 +453,11 @@ impl FluidSolver {
 
     /// Steps 1–8 of Section 9 for one time step of length `dt`. Returns the iteration count and
     /// whether Eq. (32) was met.
-    fn newton_loop(&mut self, dt: f64) -> Result<(usize, bool), FluidError> {
+    fn newton_loop(
+        &mut self,
+        dt: f64,
+        coupling: &mut dyn crate::coupling::Coupling,
+    ) -> Result<(usize, bool), FluidError> {
         let mat = self.material;
         let params = self.cfg.solver;
         let dofs = DofMap::new(&self.nodes, &self.mesh);
@@ -491,7 +517,18 @@ impl FluidSolver {
                     self.scratch.x_old[i] + (self.nodes.v[i] + self.scratch.v_old[i]) * (0.5 * dt);
             }
 
-            // Steps 5–7: n_f and f^pf come from the coupling; a fluid-only run holds them.
+            // Steps 5–7: the particles advance in the fluid of this iteration and return n_f and
+            // f^pf per node (a fluid-only run holds them).
+            let coupling_change = coupling.iterate(
+                crate::coupling::Iteration {
+                    step: self.steps,
+                    k,
+                    t: self.t,
+                    dt,
+                },
+                &mut self.nodes,
+                &self.mesh,
+            )?;
 
             // Step 8: Eq. (32), relative to max(‖ⁿv‖, ‖ⁿ⁺¹v^{k+1}‖) with a floor far below any
             // physical scale, so that a fluid at rest converges (RMS norms over the unknowns).
@@ -511,6 +548,7 @@ impl FluidSolver {
             }
             if dv <= params.tolerance_velocity * v_old_norm.max(v_norm).max(v_floor)
                 && dp <= params.tolerance_pressure * p_old_norm.max(p_norm).max(p_floor)
+                && coupling_change <= params.tolerance_velocity
             {
                 converged = true;
                 break;

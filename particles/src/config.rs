@@ -47,6 +47,9 @@ pub struct DemConfig {
     /// `[[particles.probes]]`: `series.csv` columns.
     #[serde(default)]
     pub probes: Vec<ParticleProbe>,
+    /// Drag closure in a scene with fluid (`"consistent"`, `"paper_literal"`, `"archimedes"`).
+    #[serde(default)]
+    pub drag: crate::fluid_forces::DragClosure,
 }
 
 fn default_overlap_tolerance() -> f64 {

@@ -11,6 +11,7 @@
 //! histories included, so the coupling can roll a step back and redo it bit for bit.
 
 use crate::contact::{self, ContactLaw, Evaluation, Interaction, Motion, Touch};
+use crate::fluid_forces::FluidForcing;
 use crate::material::{Material, PairTable};
 use crate::neighbours::Neighbours;
 use crate::particles::{Class, Particles};
@@ -53,6 +54,13 @@ pub struct Dem<S: Space> {
     pub gravity: S::Vector,
     /// Time step, s.
     pub dt: f64,
+    /// Fluid forces of a coupled run: drag and buoyancy from the fluid held at each particle,
+    /// re-evaluated every sub-step with the particle's own velocity.
+    pub forcing: Option<FluidForcing<S>>,
+    /// Mean drag on each particle over the last [`Dem::advance_to`] (what the fluid receives
+    /// for Eq. 18, so that the momentum the particles gain is the momentum the fluid loses).
+    pub mean_drag: Vec<S::Vector>,
+    drag_now: Vec<S::Vector>,
     table: PairTable,
     pair_out: Vec<Interaction<S>>,
     pair_touching: Vec<bool>,
@@ -96,6 +104,9 @@ impl<S: Space> Dem<S> {
             law,
             gravity,
             dt,
+            forcing: None,
+            mean_drag: vec![S::zero(); n],
+            drag_now: vec![S::zero(); n],
             table,
             pair_out: Vec::new(),
             pair_touching: Vec::new(),
@@ -144,8 +155,17 @@ impl<S: Space> Dem<S> {
         // Tolerate rounding in `span` (outer times are sums of steps).
         let n = (span / self.dt * (1.0 - 1e-9)).ceil().max(1.0) as usize;
         let h = span / n as f64;
+        let coupled = self.forcing.is_some();
+        if coupled {
+            self.mean_drag.iter_mut().for_each(|d| *d = S::zero());
+        }
         for k in 0..n {
             self.step(h);
+            if coupled {
+                for (m, &d) in self.mean_drag.iter_mut().zip(&self.drag_now) {
+                    *m += d * (h / span);
+                }
+            }
             if k + 1 == n {
                 self.state.t = t_target;
             }
@@ -313,8 +333,17 @@ impl<S: Space> Dem<S> {
                 *out = contact::interact(&law, c, &touch, &motion, eval(tangential), shear);
                 *touching = true;
             });
-        // Sums per particle in a fixed order: own pairs, pairs as second, walls.
+        // Fluid forces at the current velocities (coupled runs).
         let gravity = self.gravity;
+        if let Some(forcing) = &self.forcing {
+            let p = &mut st.particles;
+            for i in 0..p.len() {
+                let (drag, buoyancy) = forcing.forces(i, p.radius[i], p.v[i], gravity);
+                self.drag_now[i] = drag;
+                p.fluid_force[i] = drag + buoyancy;
+            }
+        }
+        // Sums per particle in a fixed order: own pairs, pairs as second, walls.
         let (pair_out, pair_touching) = (&self.pair_out, &self.pair_touching);
         let (wall_out, wall_touching) = (&self.wall_out, &self.wall_touching);
         let nb = &st.neighbours;

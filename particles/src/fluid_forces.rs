@@ -216,3 +216,106 @@ mod tests {
         assert_eq!(self_weight(2500.0, volume, g)[1], -2500.0 * volume * 9.81);
     }
 }
+
+/// The fluid held at each particle over a coupled step (what the fluid process sent).
+#[derive(Debug, Clone)]
+pub struct FluidSeen<S: crate::Space> {
+    /// Fluid velocity at the centre, m/s.
+    pub velocity: Vec<S::Vector>,
+    /// Pressure gradient at the centre, Pa/m.
+    pub grad_p: Vec<S::Vector>,
+    /// Fluid volume fraction at the centre.
+    pub fraction: Vec<f64>,
+    /// False for a particle outside the fluid (no fluid force).
+    pub inside: Vec<bool>,
+}
+
+/// Everything the DEM needs to apply fluid forces during its sub-steps.
+#[derive(Debug, Clone)]
+pub struct FluidForcing<S: crate::Space> {
+    /// The drag closure (and with it the buoyancy).
+    pub closure: DragClosure,
+    /// Fluid density, kg/m³.
+    pub density: f64,
+    /// Dynamic viscosity, Pa s.
+    pub viscosity: f64,
+    /// The fluid at each particle.
+    pub seen: FluidSeen<S>,
+}
+
+impl<S: crate::Space> FluidForcing<S> {
+    /// Forcing for `n` particles, all outside the fluid until fields arrive.
+    pub fn new(closure: DragClosure, density: f64, viscosity: f64, n: usize) -> Self {
+        FluidForcing {
+            closure,
+            density,
+            viscosity,
+            seen: FluidSeen {
+                velocity: vec![S::zero(); n],
+                grad_p: vec![S::zero(); n],
+                fraction: vec![1.0; n],
+                inside: vec![false; n],
+            },
+        }
+    }
+
+    /// (drag, buoyancy) on particle `i` of radius `r` moving at `v`, under `gravity`.
+    pub fn forces(
+        &self,
+        i: usize,
+        r: f64,
+        v: S::Vector,
+        gravity: S::Vector,
+    ) -> (S::Vector, S::Vector) {
+        if !self.seen.inside[i] {
+            return (S::zero(), S::zero());
+        }
+        let fluid_v = self.seen.velocity[i];
+        let volume = S::volume(r);
+        let kind = self.closure.buoyancy();
+        let mut d = S::zero();
+        let mut b = S::zero();
+        if S::DIM == 2 {
+            let f = FluidAtParticle::<2> {
+                velocity: [fluid_v[0], fluid_v[1]],
+                fraction: self.seen.fraction[i],
+                density: self.density,
+                viscosity: self.viscosity,
+            };
+            let dv = drag(self.closure, r, [v[0], v[1]], &f);
+            let g = self.seen.grad_p[i];
+            let bv = buoyancy(
+                kind,
+                volume,
+                [g[0], g[1]],
+                self.density,
+                [gravity[0], gravity[1]],
+            );
+            for k in 0..2 {
+                d[k] = dv[k];
+                b[k] = bv[k];
+            }
+        } else {
+            let f = FluidAtParticle::<3> {
+                velocity: [fluid_v[0], fluid_v[1], fluid_v[2]],
+                fraction: self.seen.fraction[i],
+                density: self.density,
+                viscosity: self.viscosity,
+            };
+            let dv = drag(self.closure, r, [v[0], v[1], v[2]], &f);
+            let g = self.seen.grad_p[i];
+            let bv = buoyancy(
+                kind,
+                volume,
+                [g[0], g[1], g[2]],
+                self.density,
+                [gravity[0], gravity[1], gravity[2]],
+            );
+            for k in 0..3 {
+                d[k] = dv[k];
+                b[k] = bv[k];
+            }
+        }
+        (d, b)
+    }
+}

@@ -44,9 +44,12 @@ impl Kind {
     }
 }
 
+/// `Commit` flag: write a VTK frame of the particles at the committed time.
+pub const FLAG_FRAME: u64 = 1;
+
 /// The header in front of every payload.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("PfemDemExchangeHeaderV1")]
+#[type_name("PfemDemExchangeHeaderV2")]
 #[repr(C)]
 pub struct Header {
     /// [`Kind`] as u32.
@@ -59,6 +62,8 @@ pub struct Header {
     pub step: u64,
     /// Newton iteration k within the step (1-based; 0 outside the loop).
     pub iteration: u64,
+    /// Bit flags: [`FLAG_FRAME`] on a `Commit` asks for a VTK frame.
+    pub flags: u64,
     /// Per-direction message counter, from 1; set by the transport.
     pub sequence: u64,
     /// t^n, s.

@@ -196,3 +196,12 @@ impl Transport for ShmEnd {
         }
     }
 }
+
+/// Removes the shared-memory resources of dead iceoryx2 nodes (crashed workers of this or an
+/// earlier run). Best effort: a failure to clean is not an error of the run.
+pub fn cleanup_stale() {
+    set_log_level(LogLevel::Error);
+    if let Ok(node) = NodeBuilder::new().create::<ipc::Service>() {
+        let _ = node.try_cleanup_dead_nodes();
+    }
+}

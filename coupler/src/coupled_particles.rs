@@ -1,0 +1,151 @@
+//! The particle process of a coupled scene (DESIGN.md, "Coupling per Newton iteration"): it
+//! answers the fluid process message by message.
+//!
+//! - `Begin`: the particles at t = 0 (`State`).
+//! - `Fields` (every Newton iteration k of step n): back to the committed state at tⁿ, hold the
+//!   fluid fields it was sent, advance to tⁿ⁺¹ with DEM sub-steps (drag and buoyancy
+//!   re-evaluated each sub-step with the particle's own velocity), answer with `State`.
+//! - `Commit`: tⁿ⁺¹ becomes the committed state (and a VTK frame if asked); `Ack` carries the
+//!   particle kinetic energy and the particle probes for the fluid's `series.csv` row.
+//! - `Rollback`: back to tⁿ. `Shutdown`: done.
+//!
+//! `State` records, per particle: x (D values), v (D), volume, mean drag over the step (D).
+//! `Fields` records: fluid velocity (D), ∇p (D), n_f, inside (1 or 0).
+
+use crate::exchange::protocol::FLAG_FRAME;
+use crate::exchange::{ExchangeError, Header, Kind, Transport};
+use crate::scene::Scene;
+use anyhow::{bail, Context, Result};
+use particles::fluid_forces::FluidForcing;
+use particles::{Dem, Space};
+use std::path::Path;
+use std::time::Duration;
+
+/// Values per particle in a `State` message.
+pub fn state_fields(dim: usize) -> usize {
+    3 * dim + 1
+}
+
+/// Values per particle in a `Fields` message.
+pub fn fields_fields(dim: usize) -> usize {
+    2 * dim + 2
+}
+
+fn state_payload<S: Space>(dem: &Dem<S>, out: &mut Vec<f64>) {
+    out.clear();
+    let p = dem.particles();
+    for i in 0..p.len() {
+        for k in 0..S::DIM {
+            out.push(p.x[i][k]);
+        }
+        for k in 0..S::DIM {
+            out.push(p.v[i][k]);
+        }
+        out.push(p.volume(i));
+        for k in 0..S::DIM {
+            out.push(dem.mean_drag[i][k]);
+        }
+    }
+}
+
+/// Serves the fluid process over `link` until `Shutdown`; writes `particles.pvd` and its
+/// frames into `out`. `timeout` bounds every wait.
+pub fn serve<S: Space>(
+    scene: &Scene,
+    out: &Path,
+    link: &mut dyn Transport,
+    timeout: Duration,
+) -> Result<()> {
+    let cfg = scene
+        .particle_config()
+        .context("the scene has no particles")?;
+    let fluid = scene.fluid.as_ref().context("the scene has no fluid")?;
+    let mut dem: Dem<S> = cfg.build::<S>(&scene.gravity).context("invalid scene")?;
+    let n = dem.particles().len();
+    dem.forcing = Some(FluidForcing::new(
+        cfg.drag,
+        fluid.density,
+        fluid.viscosity,
+        n,
+    ));
+    let mut committed = dem.save();
+    let frames_dir = out.join("vtk");
+    std::fs::create_dir_all(&frames_dir)
+        .with_context(|| format!("creating {}", frames_dir.display()))?;
+    let mut frames: Vec<(f64, String)> = Vec::new();
+    let mut write_frame = |dem: &Dem<S>| -> Result<()> {
+        let file = format!("particles_{:05}.vtp", frames.len());
+        particles::vtk::write_frame(&frames_dir.join(&file), dem)?;
+        frames.push((dem.time(), format!("vtk/{file}")));
+        fluid::vtk::write_collection(&out.join("particles.pvd"), &frames)?;
+        Ok(())
+    };
+    write_frame(&dem)?;
+    let (d, sf, ff) = (S::DIM, state_fields(S::DIM), fields_fields(S::DIM));
+    let mut incoming = Vec::new();
+    let mut reply = Vec::new();
+    let (mut dem_seconds, mut dem_steps) = (0.0, 0usize);
+    loop {
+        let h = link.receive(timeout, &mut incoming)?;
+        match h.kind() {
+            Some(Kind::Begin) => {
+                state_payload(&dem, &mut reply);
+                link.send(Header::new(Kind::State, n, sf), &reply)?;
+            }
+            Some(Kind::Fields) => {
+                if h.records as usize != n || h.fields as usize != ff {
+                    bail!(ExchangeError::Protocol(format!(
+                        "Fields for {} particles × {} values, expected {n} × {ff}",
+                        h.records, h.fields
+                    )));
+                }
+                dem.restore(&committed);
+                let forcing = dem.forcing.as_mut().expect("set above");
+                for i in 0..n {
+                    let r = &incoming[i * ff..(i + 1) * ff];
+                    for k in 0..d {
+                        forcing.seen.velocity[i][k] = r[k];
+                        forcing.seen.grad_p[i][k] = r[d + k];
+                    }
+                    forcing.seen.fraction[i] = r[2 * d];
+                    forcing.seen.inside[i] = r[2 * d + 1] != 0.0;
+                }
+                let t0 = std::time::Instant::now();
+                dem.compute_forces(false);
+                dem_steps += dem.advance_to(h.time + h.dt)?;
+                dem_seconds += t0.elapsed().as_secs_f64();
+                state_payload(&dem, &mut reply);
+                let mut r = Header::new(Kind::State, n, sf);
+                r.step = h.step;
+                r.iteration = h.iteration;
+                link.send(r, &reply)?;
+            }
+            Some(Kind::Commit) => {
+                committed = dem.save();
+                if h.flags & FLAG_FRAME != 0 {
+                    write_frame(&dem)?;
+                }
+                reply.clear();
+                reply.push(dem.particles().kinetic_energy());
+                reply.extend(cfg.probes.iter().map(|p| p.evaluate(&dem)));
+                let len = reply.len();
+                link.send(Header::new(Kind::Ack, 1, len), &reply)?;
+            }
+            Some(Kind::Rollback) => {
+                dem.restore(&committed);
+                link.send(Header::new(Kind::Ack, 0, 0), &[])?;
+            }
+            Some(Kind::Shutdown) => {
+                // What the fluid's summary reports for the particle side.
+                link.send(
+                    Header::new(Kind::Ack, 1, 2),
+                    &[dem_seconds, dem_steps as f64],
+                )?;
+                return Ok(());
+            }
+            other => bail!(ExchangeError::Protocol(format!(
+                "the particle process cannot handle {other:?}"
+            ))),
+        }
+    }
+}

@@ -1,0 +1,232 @@
+//! The fluid process's side of the exchange: implements the fluid solver's
+//! [`fluid::coupling::Coupling`] hook by talking to the particle process (see
+//! `coupled_particles.rs` for the other side and the record layouts).
+
+use crate::coupled_particles::{fields_fields, state_fields};
+use crate::exchange::protocol::FLAG_FRAME;
+use crate::exchange::{ExchangeError, Header, Kind, Transport};
+use fluid::coupling::{self, Coupling, Iteration, Locator, ParticleSample};
+use fluid::mesh::Mesh;
+use fluid::nodes::{Nodes, Vec2};
+use fluid::FluidError;
+use std::time::{Duration, Instant};
+
+/// The link to the particle process.
+pub struct ParticleLink<'a> {
+    link: &'a mut dyn Transport,
+    timeout: Duration,
+    /// Particle count.
+    pub n: usize,
+    x: Vec<Vec2>,
+    v: Vec<Vec2>,
+    committed_x: Vec<Vec2>,
+    committed_v: Vec<Vec2>,
+    f_pf_at_start: Vec<Vec2>,
+    samples: Vec<ParticleSample>,
+    volumes: Vec<f64>,
+    outgoing: Vec<f64>,
+    incoming: Vec<f64>,
+    /// The last `Commit` acknowledgement: particle kinetic energy, then the particle probes.
+    pub last_ack: Vec<f64>,
+    /// Commits at or after this time ask for a VTK frame of the particles.
+    pub next_frame: f64,
+    /// Seconds spent in the exchange (waiting for the particle process included).
+    pub seconds: f64,
+    /// Step attempts rolled back.
+    pub rollbacks: usize,
+    /// Particles outside the fluid at the last iteration.
+    pub outside: usize,
+    gravity_speed: f64,
+}
+
+fn coupling_error(e: impl std::fmt::Display) -> FluidError {
+    FluidError::Coupling(e.to_string())
+}
+
+impl<'a> ParticleLink<'a> {
+    /// Opens the exchange: sends `Begin` and reads the particles at t = 0.
+    pub fn begin(
+        link: &'a mut dyn Transport,
+        timeout: Duration,
+        gravity_speed: f64,
+        probes: usize,
+    ) -> Result<ParticleLink<'a>, ExchangeError> {
+        link.send(Header::new(Kind::Begin, 0, 0), &[])?;
+        let mut incoming = Vec::new();
+        let h = link.receive(timeout, &mut incoming)?;
+        if h.kind() != Some(Kind::State) || h.fields as usize != state_fields(2) {
+            return Err(ExchangeError::Protocol(format!(
+                "expected the particles' State after Begin, got {:?} with {} values per record",
+                h.kind(),
+                h.fields
+            )));
+        }
+        let n = h.records as usize;
+        let mut me = ParticleLink {
+            link,
+            timeout,
+            n,
+            x: vec![Vec2::zeros(); n],
+            v: vec![Vec2::zeros(); n],
+            committed_x: Vec::new(),
+            committed_v: Vec::new(),
+            f_pf_at_start: Vec::new(),
+            samples: Vec::with_capacity(n),
+            volumes: Vec::new(),
+            outgoing: Vec::new(),
+            incoming,
+            last_ack: vec![f64::NAN; 1 + probes],
+            next_frame: f64::INFINITY,
+            seconds: 0.0,
+            rollbacks: 0,
+            outside: 0,
+            gravity_speed,
+        };
+        me.read_state();
+        me.committed_x.clone_from(&me.x);
+        me.committed_v.clone_from(&me.v);
+        Ok(me)
+    }
+
+    /// Reads a `State` payload into positions, velocities and samples.
+    fn read_state(&mut self) {
+        let sf = state_fields(2);
+        self.samples.clear();
+        for i in 0..self.n {
+            let r = &self.incoming[i * sf..(i + 1) * sf];
+            self.x[i] = Vec2::new(r[0], r[1]);
+            self.v[i] = Vec2::new(r[2], r[3]);
+            self.samples.push(ParticleSample {
+                x: self.x[i],
+                volume: r[4],
+                drag: Vec2::new(r[5], r[6]),
+            });
+        }
+    }
+
+    fn call(&mut self, header: Header, expect: Kind) -> Result<Header, FluidError> {
+        let t0 = Instant::now();
+        self.link
+            .send(header, &self.outgoing)
+            .map_err(coupling_error)?;
+        let h = self
+            .link
+            .receive(self.timeout, &mut self.incoming)
+            .map_err(coupling_error)?;
+        self.seconds += t0.elapsed().as_secs_f64();
+        if h.kind() != Some(expect) {
+            return Err(coupling_error(format!(
+                "the particle process answered {:?} where {expect:?} was expected",
+                h.kind()
+            )));
+        }
+        Ok(h)
+    }
+
+    /// Ends the exchange; returns what the particle process reports: (DEM seconds, DEM steps).
+    pub fn shutdown(&mut self) -> Result<(f64, f64), FluidError> {
+        self.outgoing.clear();
+        self.call(Header::new(Kind::Shutdown, 0, 0), Kind::Ack)?;
+        Ok((
+            self.incoming.first().copied().unwrap_or(0.0),
+            self.incoming.get(1).copied().unwrap_or(0.0),
+        ))
+    }
+}
+
+impl Coupling for ParticleLink<'_> {
+    fn iterate(
+        &mut self,
+        it: Iteration,
+        nodes: &mut Nodes,
+        mesh: &Mesh,
+    ) -> Result<f64, FluidError> {
+        let t0 = Instant::now();
+        if it.k == 1 {
+            self.f_pf_at_start.clone_from(&nodes.f_pf);
+        }
+        // Fluid at the particle centres (positions of the last iteration, tⁿ at k = 1).
+        let locator = Locator::new(nodes, mesh);
+        let ff = fields_fields(2);
+        self.outgoing.clear();
+        for i in 0..self.n {
+            match locator.locate(nodes, mesh, self.x[i]) {
+                Some((e, w)) => {
+                    let f = coupling::fields_at(nodes, mesh, e, w);
+                    self.outgoing.extend_from_slice(&[
+                        f.velocity.x,
+                        f.velocity.y,
+                        f.grad_p.x,
+                        f.grad_p.y,
+                        f.n_f,
+                        1.0,
+                    ]);
+                }
+                None => self
+                    .outgoing
+                    .extend_from_slice(&[0.0, 0.0, 0.0, 0.0, 1.0, 0.0]),
+            }
+        }
+        let v_before = self.v.clone();
+        let mut h = Header::new(Kind::Fields, self.n, ff);
+        h.step = it.step;
+        h.iteration = it.k as u64;
+        h.time = it.t;
+        h.dt = it.dt;
+        self.seconds += t0.elapsed().as_secs_f64();
+        self.call(h, Kind::State)?;
+        let t1 = Instant::now();
+        self.read_state();
+        // Eq. 2 and Eq. 18 on the configuration of this iteration.
+        coupling::node_volumes(nodes, mesh, &mut self.volumes);
+        self.outside =
+            coupling::particles_to_nodes(nodes, mesh, &locator, &self.samples, &self.volumes)?;
+        // Change of the particle velocities since the previous iteration (tⁿ at k = 1).
+        let reference = if it.k == 1 {
+            &self.committed_v
+        } else {
+            &v_before
+        };
+        let (mut dv2, mut v2) = (0.0, 0.0);
+        for (v, r) in self.v.iter().zip(reference) {
+            dv2 += (v - r).norm_squared();
+            v2 += v.norm_squared();
+        }
+        let floor = 1e-6 * self.gravity_speed;
+        let n = self.n.max(1) as f64;
+        let change = (dv2 / n).sqrt() / ((v2 / n).sqrt().max(floor));
+        self.seconds += t1.elapsed().as_secs_f64();
+        Ok(change)
+    }
+
+    fn accept(&mut self, it: Iteration) -> Result<(), FluidError> {
+        self.outgoing.clear();
+        let mut h = Header::new(Kind::Commit, 0, 0);
+        h.step = it.step;
+        h.time = it.t;
+        h.dt = it.dt;
+        if it.t + it.dt >= self.next_frame * (1.0 - 1e-12) {
+            h.flags |= FLAG_FRAME;
+        }
+        self.call(h, Kind::Ack)?;
+        self.last_ack.clone_from(&self.incoming);
+        self.committed_x.clone_from(&self.x);
+        self.committed_v.clone_from(&self.v);
+        Ok(())
+    }
+
+    fn reject(&mut self, it: Iteration, nodes: &mut Nodes) -> Result<(), FluidError> {
+        self.outgoing.clear();
+        let mut h = Header::new(Kind::Rollback, 0, 0);
+        h.step = it.step;
+        self.call(h, Kind::Ack)?;
+        self.rollbacks += 1;
+        self.x.clone_from(&self.committed_x);
+        self.v.clone_from(&self.committed_v);
+        nodes.n_f.clone_from(&nodes.n_f_old);
+        if self.f_pf_at_start.len() == nodes.len() {
+            nodes.f_pf.clone_from(&self.f_pf_at_start);
+        }
+        Ok(())
+    }
+}

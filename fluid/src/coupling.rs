@@ -1,0 +1,272 @@
+//! The fluid side of the fluid–particle coupling (Sections 2–4 and 9 of the paper):
+//!
+//! - [`Locator`]: which fluid element holds a point, with its shape-function values;
+//! - [`fields_at`]: fluid velocity, pressure gradient and n_f at a particle centre (what the
+//!   particles need for drag and buoyancy);
+//! - [`node_volumes`]: the representative volume V_j of each node (Fig. 2): a third of the area
+//!   of every element around it;
+//! - [`particles_to_nodes`]: n_f per node (Eq. 2) and f^pf = −f^fp per node (Eq. 18);
+//! - [`Coupling`]: what the Newton loop calls in Steps 5–7 of every iteration.
+//!
+//! A particle's volume and drag go to the three nodes of the element that holds its centre, in
+//! proportion to the shape functions there. For a particle sitting on a node this is Eq. (2) and
+//! Eq. (18) exactly (all of it counts for that node's volume); elsewhere it spreads the particle
+//! smoothly instead of switching it from one node to the next as it moves.
+
+use crate::mesh::{signed_area, Mesh};
+use crate::nodes::{Nodes, Vec2};
+use crate::FluidError;
+
+/// A bucket grid of element bounding boxes for point location on the current configuration.
+pub struct Locator {
+    origin: Vec2,
+    cell: f64,
+    dims: (usize, usize),
+    start: Vec<u32>,
+    elements: Vec<u32>,
+}
+
+impl Locator {
+    /// The grid for the elements of `mesh` at the node positions `nodes.x`.
+    pub fn new(nodes: &Nodes, mesh: &Mesh) -> Locator {
+        let x = &nodes.x;
+        let (mut lo, mut hi) = (Vec2::repeat(f64::INFINITY), Vec2::repeat(f64::NEG_INFINITY));
+        let mut area = 0.0;
+        for e in &mesh.elements {
+            for &i in e {
+                lo = lo.inf(&x[i as usize]);
+                hi = hi.sup(&x[i as usize]);
+            }
+            area += signed_area(x, e).abs();
+        }
+        if mesh.elements.is_empty() {
+            return Locator {
+                origin: Vec2::zeros(),
+                cell: 1.0,
+                dims: (1, 1),
+                start: vec![0, 0],
+                elements: Vec::new(),
+            };
+        }
+        let cell = (2.0 * area / mesh.elements.len() as f64).sqrt().max(1e-12);
+        let dims = (
+            ((hi.x - lo.x) / cell) as usize + 1,
+            ((hi.y - lo.y) / cell) as usize + 1,
+        );
+        let index = |p: Vec2| {
+            (
+                (((p.x - lo.x) / cell) as usize).min(dims.0 - 1),
+                (((p.y - lo.y) / cell) as usize).min(dims.1 - 1),
+            )
+        };
+        let boxes: Vec<((usize, usize), (usize, usize))> = mesh
+            .elements
+            .iter()
+            .map(|e| {
+                let p = e.map(|i| x[i as usize]);
+                let (a, b) = (p[0].inf(&p[1]).inf(&p[2]), p[0].sup(&p[1]).sup(&p[2]));
+                (index(a), index(b))
+            })
+            .collect();
+        let mut count = vec![0u32; dims.0 * dims.1 + 1];
+        for &((x0, y0), (x1, y1)) in &boxes {
+            for cy in y0..=y1 {
+                for cx in x0..=x1 {
+                    count[cy * dims.0 + cx + 1] += 1;
+                }
+            }
+        }
+        for c in 0..dims.0 * dims.1 {
+            count[c + 1] += count[c];
+        }
+        let mut fill = count.clone();
+        let mut elements = vec![0u32; count[dims.0 * dims.1] as usize];
+        for (e, &((x0, y0), (x1, y1))) in boxes.iter().enumerate() {
+            for cy in y0..=y1 {
+                for cx in x0..=x1 {
+                    let c = cy * dims.0 + cx;
+                    elements[fill[c] as usize] = e as u32;
+                    fill[c] += 1;
+                }
+            }
+        }
+        Locator {
+            origin: lo,
+            cell,
+            dims,
+            start: count,
+            elements,
+        }
+    }
+
+    /// The element holding `p` and the shape-function values N_a(p) of its nodes, or `None`
+    /// if `p` is outside the fluid.
+    pub fn locate(&self, nodes: &Nodes, mesh: &Mesh, p: Vec2) -> Option<(usize, [f64; 3])> {
+        let fx = (p.x - self.origin.x) / self.cell;
+        let fy = (p.y - self.origin.y) / self.cell;
+        if !(fx >= 0.0 && fy >= 0.0) || fx as usize >= self.dims.0 || fy as usize >= self.dims.1 {
+            return None;
+        }
+        let c = fy as usize * self.dims.0 + fx as usize;
+        for &e in &self.elements[self.start[c] as usize..self.start[c + 1] as usize] {
+            let el = &mesh.elements[e as usize];
+            let [a, b, cc] = el.map(|i| nodes.x[i as usize]);
+            let area2 = (b - a).perp(&(cc - a));
+            let l0 = (b - p).perp(&(cc - p)) / area2;
+            let l1 = (cc - p).perp(&(a - p)) / area2;
+            let l2 = 1.0 - l0 - l1;
+            let tol = -1e-12;
+            if l0 >= tol && l1 >= tol && l2 >= tol {
+                return Some((e as usize, [l0, l1, l2]));
+            }
+        }
+        None
+    }
+}
+
+/// The fluid seen by a particle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FieldsAt {
+    /// Fluid velocity, m/s.
+    pub velocity: Vec2,
+    /// Pressure gradient, Pa/m (pressure positive in tension: ∇p points up in water at rest).
+    pub grad_p: Vec2,
+    /// Fluid volume fraction.
+    pub n_f: f64,
+}
+
+/// Velocity, pressure gradient (constant per P1 element) and n_f in element `e` at shape
+/// functions `n`.
+pub fn fields_at(nodes: &Nodes, mesh: &Mesh, e: usize, n: [f64; 3]) -> FieldsAt {
+    let el = mesh.elements[e];
+    let [a, b, c] = el.map(|i| nodes.x[i as usize]);
+    let [pa, pb, pc] = el.map(|i| nodes.p[i as usize]);
+    let area2 = (b - a).perp(&(c - a));
+    // ∇N_a = perp(opposite edge) / 2A.
+    let grad = |e1: Vec2, e2: Vec2| Vec2::new(e1.y - e2.y, e2.x - e1.x) / area2;
+    let grad_p = grad(b, c) * pa + grad(c, a) * pb + grad(a, b) * pc;
+    let mut velocity = Vec2::zeros();
+    let mut n_f = 0.0;
+    for k in 0..3 {
+        velocity += nodes.v[el[k] as usize] * n[k];
+        n_f += nodes.n_f[el[k] as usize] * n[k];
+    }
+    FieldsAt {
+        velocity,
+        grad_p,
+        n_f,
+    }
+}
+
+/// V_j: a third of the area of every element around node j (0 for a node in no element).
+pub fn node_volumes(nodes: &Nodes, mesh: &Mesh, volumes: &mut Vec<f64>) {
+    volumes.clear();
+    volumes.resize(nodes.len(), 0.0);
+    for e in &mesh.elements {
+        let third = signed_area(&nodes.x, e).abs() / 3.0;
+        for &i in e {
+            volumes[i as usize] += third;
+        }
+    }
+}
+
+/// A particle as the fluid needs it: where it is, its volume, the drag on it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParticleSample {
+    /// Centre, m.
+    pub x: Vec2,
+    /// Volume Ω (area per unit thickness), m².
+    pub volume: f64,
+    /// Drag force F^d on the particle (fluid → particle), N/m, averaged over the step.
+    pub drag: Vec2,
+}
+
+/// n_f = 1 − (particle volume at the node) / V_j (Eq. 2) and f^pf = −(drag at the node) / V_j
+/// (Eq. 18, with Step 7's sign), each particle shared among the nodes of its element by the
+/// shape functions. Returns how many particles lie outside the fluid (they exchange nothing).
+/// Fails if a node would be more than 90% solid (the mesh is too fine for the particles).
+pub fn particles_to_nodes(
+    nodes: &mut Nodes,
+    mesh: &Mesh,
+    locator: &Locator,
+    particles: &[ParticleSample],
+    volumes: &[f64],
+) -> Result<usize, FluidError> {
+    let n = nodes.len();
+    let mut solid = vec![0.0; n];
+    let mut drag = vec![Vec2::zeros(); n];
+    let mut outside = 0;
+    for p in particles {
+        match locator.locate(nodes, mesh, p.x) {
+            Some((e, w)) => {
+                for k in 0..3 {
+                    let j = mesh.elements[e][k] as usize;
+                    solid[j] += w[k] * p.volume;
+                    drag[j] += p.drag * w[k];
+                }
+            }
+            None => outside += 1,
+        }
+    }
+    for j in 0..n {
+        if volumes[j] > 0.0 {
+            let n_f = 1.0 - solid[j] / volumes[j];
+            if n_f < 0.1 {
+                return Err(FluidError::Coupling(format!(
+                    "node {j} at ({:.4}, {:.4}) would be {:.0}% particles: the fluid spacing is too small for the particles (use a spacing several particle diameters wide)",
+                    nodes.x[j].x,
+                    nodes.x[j].y,
+                    100.0 * (1.0 - n_f)
+                )));
+            }
+            nodes.n_f[j] = n_f;
+            nodes.f_pf[j] = -drag[j] / volumes[j];
+        } else {
+            nodes.n_f[j] = 1.0;
+            nodes.f_pf[j] = Vec2::zeros();
+        }
+    }
+    Ok(outside)
+}
+
+/// What the Newton loop tells the coupling about the current iteration.
+#[derive(Debug, Clone, Copy)]
+pub struct Iteration {
+    /// Step number n (0-based).
+    pub step: u64,
+    /// Iteration k (1-based).
+    pub k: usize,
+    /// t^n, s.
+    pub t: f64,
+    /// Δt of the attempt, s.
+    pub dt: f64,
+}
+
+/// The particle side of the coupled step, seen from the fluid (Steps 5–7 of Section 9).
+pub trait Coupling {
+    /// After Steps 1–4 of an iteration: exchange with the particles and set `nodes.n_f` and
+    /// `nodes.f_pf`. Returns the relative change of the exchanged fields since the previous
+    /// iteration, which Step 8 requires to be below the velocity tolerance too.
+    fn iterate(&mut self, it: Iteration, nodes: &mut Nodes, mesh: &Mesh)
+        -> Result<f64, FluidError>;
+    /// The step converged and is accepted at t^{n+1} = t^n + Δt: the particles commit.
+    fn accept(&mut self, it: Iteration) -> Result<(), FluidError>;
+    /// The attempt was rejected (to be redone with a smaller Δt): the particles return to t^n,
+    /// and the coupling fields of the nodes to their values at t^n.
+    fn reject(&mut self, it: Iteration, nodes: &mut Nodes) -> Result<(), FluidError>;
+}
+
+/// No particles: the fields stay as they are.
+pub struct NoCoupling;
+
+impl Coupling for NoCoupling {
+    fn iterate(&mut self, _: Iteration, _: &mut Nodes, _: &Mesh) -> Result<f64, FluidError> {
+        Ok(0.0)
+    }
+    fn accept(&mut self, _: Iteration) -> Result<(), FluidError> {
+        Ok(())
+    }
+    fn reject(&mut self, _: Iteration, _: &mut Nodes) -> Result<(), FluidError> {
+        Ok(())
+    }
+}
