@@ -27,16 +27,12 @@ pub fn run(
 ) -> Result<()> {
     let started = Instant::now();
     let mut summary_written = false;
-    let result = run_inner(
-        scene,
-        out,
-        run_id,
-        started,
-        &mut summary_written,
+    let options = Options {
         link,
         timeout,
         progress,
-    );
+    };
+    let result = run_inner(scene, out, run_id, started, &mut summary_written, options);
     if let Err(e) = &result {
         if !summary_written {
             let mut s = Summary::failed(scene.name(), run_id, format!("{e:#}"));
@@ -48,16 +44,29 @@ pub fn run(
     result
 }
 
+/// How the fluid process talks to the others.
+struct Options<'a> {
+    /// The particle process, in a coupled run.
+    link: Option<&'a mut dyn Transport>,
+    /// Bound of every exchange wait.
+    timeout: std::time::Duration,
+    /// Report progress lines on standard output (for the supervisor).
+    progress: bool,
+}
+
 fn run_inner(
     scene: &Scene,
     out: &Path,
     run_id: &str,
     started: Instant,
     summary_written: &mut bool,
-    link: Option<&mut dyn Transport>,
-    timeout: std::time::Duration,
-    progress: bool,
+    options: Options,
 ) -> Result<()> {
+    let Options {
+        link,
+        timeout,
+        progress,
+    } = options;
     let cfg = scene.fluid.clone().context("the scene has no fluid")?;
     let spacing = cfg.spacing;
     let mut solver = FluidSolver::new(cfg, &scene.walls, scene.gravity_2d())?;
