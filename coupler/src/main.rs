@@ -327,6 +327,15 @@ fn run(
     bar.finish_and_clear();
     // Shared-memory resources of a worker that died are removed now, not at the next run.
     exchange::shm::cleanup_stale();
+    if let Err(e) = &result {
+        // A worker killed outright wrote no summary: say at least what happened.
+        if !out.join("summary.json").exists() {
+            let mut s = output::Summary::failed(scene.name(), &run_id, format!("{e:#}"));
+            s.dimension = scene.dimension;
+            s.wall_seconds = started.elapsed().as_secs_f64();
+            let _ = output::write_summary(&out, &s);
+        }
+    }
     result?;
     if !quiet {
         print_summary(&out, started.elapsed().as_secs_f64());

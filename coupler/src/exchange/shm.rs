@@ -205,3 +205,17 @@ pub fn cleanup_stale() {
         let _ = node.try_cleanup_dead_nodes();
     }
 }
+
+/// Number of iceoryx2 nodes on this machine whose process died without cleaning up (their
+/// shared memory would be left behind).
+pub fn dead_nodes() -> usize {
+    set_log_level(LogLevel::Error);
+    let mut dead = 0;
+    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if matches!(state, NodeState::Dead(_)) {
+            dead += 1;
+        }
+        CallbackProgression::Continue
+    });
+    dead
+}

@@ -1,0 +1,172 @@
+//! Coupled fluid–particle scenes through the coupler: the settling disc against the drag
+//! correlation, two processes over shared memory against one process over channels (bit for
+//! bit), and killing either process mid-run.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn coupler() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_coupler"))
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("coupler-coupled-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn settling_disc(end: f64) -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/settling_disc.toml");
+    std::fs::read_to_string(path)
+        .unwrap()
+        .replace("end = 1.0", &format!("end = {end}"))
+}
+
+/// The Sucker–Brauer terminal velocity of the case's disc: (ρ_p − ρ_f) g π r² = ½ ρ_f C_d 2r u².
+fn correlation_terminal_velocity() -> f64 {
+    let (r, rho_p, rho_f, mu, g) = (0.001, 2500.0, 1000.0, 1e-3, 9.81);
+    let mut u: f64 = 0.1;
+    for _ in 0..100 {
+        let re = rho_f * u * 2.0 * r / mu;
+        let cd = particles::fluid_forces::cd_cylinder(re);
+        u = ((rho_p - rho_f) * g * std::f64::consts::PI * r / (rho_f * cd)).sqrt();
+    }
+    u
+}
+
+fn run(dir: &Path, text: &str, extra: &[&str]) -> (bool, String, PathBuf) {
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.join(format!("out{}", extra.join("")));
+    let o = coupler()
+        .args(["run", "--quiet", "--out"])
+        .arg(&out)
+        .args(extra)
+        .arg(&scene)
+        .output()
+        .unwrap();
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+        out,
+    )
+}
+
+fn column(series: &str, name: &str) -> Vec<(f64, f64)> {
+    let mut lines = series.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let k = header.iter().position(|h| *h == name).unwrap();
+    lines
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            (v[0], v[k])
+        })
+        .collect()
+}
+
+#[test]
+fn settling_disc_reaches_the_correlation_terminal_velocity_over_either_transport() {
+    let dir = temp_dir("disc");
+    let text = settling_disc(0.6);
+    let (ok, err, shm) = run(&dir, &text, &[]);
+    assert!(ok, "{err}");
+    let series = std::fs::read_to_string(shm.join("series.csv")).unwrap();
+    let vy = column(&series, "particle_vy:0");
+    let late: Vec<f64> = vy.iter().filter(|(t, _)| *t >= 0.3).map(|p| -p.1).collect();
+    let mean = late.iter().sum::<f64>() / late.len() as f64;
+    let u = correlation_terminal_velocity();
+    println!(
+        "settling disc: {mean:.5} m/s over 0.3-0.6 s, correlation {u:.5} m/s ({:+.2}%)",
+        100.0 * (mean / u - 1.0)
+    );
+    assert!((mean / u - 1.0).abs() < 0.02);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(shm.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "completed");
+    assert_eq!(summary["particle_count"], 1);
+    assert!(summary["newton_iterations"]["median"].as_f64().unwrap() <= 5.0);
+    assert!(summary["phase_seconds"]["exchange"].as_f64().unwrap() > 0.0);
+    assert!(shm.join("particles.pvd").exists() && shm.join("fluid.pvd").exists());
+    // Both solvers in one process over channels: the same series bit for bit.
+    let (ok, err, local) = run(&dir, &text, &["--transport", "local"]);
+    assert!(ok, "{err}");
+    assert_eq!(
+        std::fs::read_to_string(local.join("series.csv")).unwrap(),
+        series,
+        "the shared-memory transport must be lossless"
+    );
+}
+
+/// Kills the `role` worker of a long coupled run after it has written a few rows.
+fn kill_worker(role: &str) {
+    let dir = temp_dir(&format!("kill-{role}"));
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, settling_disc(100.0)).unwrap();
+    let out = dir.join("out");
+    let mut run = coupler()
+        .args(["run", "--quiet", "--out"])
+        .arg(&out)
+        .arg(&scene)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let series = out.join("series.csv");
+    let start = std::time::Instant::now();
+    while std::fs::read_to_string(&series)
+        .map(|s| s.lines().count())
+        .unwrap_or(0)
+        < 5
+    {
+        assert!(start.elapsed().as_secs() < 60, "the run wrote nothing");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let needle = out.to_string_lossy().into_owned();
+    let worker = std::fs::read_dir("/proc")
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter_map(|e| e.file_name().to_str().and_then(|s| s.parse::<u32>().ok()))
+        .find(|pid| {
+            std::fs::read(format!("/proc/{pid}/cmdline"))
+                .map(|c| {
+                    let c = String::from_utf8_lossy(&c).replace('\0', " ");
+                    c.contains(&format!(" worker {role} ")) && c.contains(&needle)
+                })
+                .unwrap_or(false)
+        })
+        .expect("the worker process");
+    let killed = std::time::Instant::now();
+    assert!(Command::new("kill")
+        .args(["-9", &worker.to_string()])
+        .status()
+        .unwrap()
+        .success());
+    let status = run.wait().unwrap();
+    let waited = killed.elapsed();
+    let mut err = String::new();
+    std::io::Read::read_to_string(run.stderr.as_mut().unwrap(), &mut err).unwrap();
+    assert!(!status.success());
+    assert!(waited.as_secs_f64() < 2.0, "reported after {waited:?}");
+    assert!(err.contains(&format!("the {role} process failed")), "{err}");
+    // Whole rows only, and a summary that says the run failed.
+    let text = std::fs::read_to_string(&series).unwrap();
+    let mut lines = text.lines();
+    let columns = lines.next().unwrap().split(',').count();
+    assert!(
+        lines
+            .all(|r| r.split(',').count() == columns
+                && r.split(',').all(|v| v.parse::<f64>().is_ok()))
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "failed");
+    // No iceoryx2 node of the run is left dead with its shared memory.
+    assert_eq!(coupler::exchange::shm::dead_nodes(), 0);
+}
+
+/// One test for both, one after the other: a dead node of one would be seen by the other.
+#[test]
+fn killing_either_process_stops_the_run_cleanly() {
+    kill_worker("particles");
+    kill_worker("fluid");
+}
