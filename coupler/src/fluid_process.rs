@@ -79,6 +79,9 @@ fn run_inner(
         ),
         None => None,
     };
+    if let Some(l) = &mut link {
+        l.initialize(&mut solver.nodes, &solver.mesh)?;
+    }
     let names = scene.probe_names();
     let names: Vec<&str> = names.iter().map(String::as_str).collect();
     let mut series = Series::create(out, &names)?;

@@ -88,6 +88,25 @@ impl<'a> ParticleLink<'a> {
         Ok(me)
     }
 
+    /// Sets n_f (and its value at tⁿ, so D n_f/Dt starts at zero) from the particles at t = 0:
+    /// the particles are in the fluid from the start, not arriving in the first step.
+    pub fn initialize(&mut self, nodes: &mut Nodes, mesh: &Mesh) -> Result<(), FluidError> {
+        let locator = Locator::new(nodes, mesh);
+        coupling::node_volumes(nodes, mesh, &mut self.volumes);
+        let at_rest: Vec<ParticleSample> = self
+            .samples
+            .iter()
+            .map(|s| ParticleSample {
+                drag: Vec2::zeros(),
+                ..*s
+            })
+            .collect();
+        self.outside =
+            coupling::particles_to_nodes(nodes, mesh, &locator, &at_rest, &self.volumes)?;
+        nodes.n_f_old.clone_from(&nodes.n_f);
+        Ok(())
+    }
+
     /// Reads a `State` payload into positions, velocities and samples.
     fn read_state(&mut self) {
         let sf = state_fields(2);

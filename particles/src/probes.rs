@@ -52,6 +52,13 @@ pub enum ParticleProbe {
         #[serde(default)]
         name: Option<String>,
     },
+    /// Mean fluid volume fraction n_f at the particles inside the fluid (column
+    /// `mean_fluid_fraction`; NaN in a dry scene or with every particle outside the fluid).
+    MeanFluidFraction {
+        /// Column name.
+        #[serde(default)]
+        name: Option<String>,
+    },
     /// Mean velocity component over all particles, m/s (column `mean_v<axis>`).
     MeanVelocity {
         /// `x`, `y` or `z`.
@@ -124,6 +131,7 @@ impl ParticleProbe {
             | ParticleProbe::Particle { name, .. }
             | ParticleProbe::ContactTime { name, .. }
             | ParticleProbe::SolidFraction { name, .. }
+            | ParticleProbe::MeanFluidFraction { name }
             | ParticleProbe::MeanVelocity { name, .. } => name,
         };
         if let Some(n) = given {
@@ -137,6 +145,7 @@ impl ParticleProbe {
             }
             ParticleProbe::ContactTime { id, .. } => format!("contact_time:{id}"),
             ParticleProbe::SolidFraction { .. } => "solid_fraction".into(),
+            ParticleProbe::MeanFluidFraction { .. } => "mean_fluid_fraction".into(),
             ParticleProbe::MeanVelocity { axis, .. } => {
                 format!("mean_v{}", ["x", "y", "z"][axis.index()])
             }
@@ -207,6 +216,23 @@ impl ParticleProbe {
                     .sum();
                 solid / box_volume
             }
+            ParticleProbe::MeanFluidFraction { .. } => match &dem.forcing {
+                Some(f) => {
+                    let (sum, n) = f
+                        .seen
+                        .fraction
+                        .iter()
+                        .zip(&f.seen.inside)
+                        .filter(|(_, &inside)| inside)
+                        .fold((0.0, 0usize), |(s, n), (&x, _)| (s + x, n + 1));
+                    if n > 0 {
+                        sum / n as f64
+                    } else {
+                        f64::NAN
+                    }
+                }
+                None => f64::NAN,
+            },
             ParticleProbe::MeanVelocity { axis, .. } => {
                 let k = axis.index();
                 p.v.iter().map(|v| v[k]).sum::<f64>() / p.len() as f64
