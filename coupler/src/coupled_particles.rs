@@ -85,8 +85,11 @@ pub fn serve<S: Space>(
     let mut incoming = Vec::new();
     let mut reply = Vec::new();
     let (mut dem_seconds, mut dem_steps) = (0.0, 0usize);
+    // Time spent handling messages (DEM work included), for the exchange accounting.
+    let mut busy_seconds = 0.0;
     loop {
         let h = link.receive(timeout, &mut incoming)?;
+        let busy = std::time::Instant::now();
         match h.kind() {
             Some(Kind::Begin) => {
                 state_payload(&dem, &mut reply);
@@ -99,6 +102,8 @@ pub fn serve<S: Space>(
                         h.records, h.fields
                     )));
                 }
+                // Rolling back to tⁿ is DEM work, counted with the sub-steps.
+                let t0 = std::time::Instant::now();
                 dem.restore(&committed);
                 let forcing = dem.forcing.as_mut().expect("set above");
                 for i in 0..n {
@@ -110,7 +115,6 @@ pub fn serve<S: Space>(
                     forcing.seen.fraction[i] = r[2 * d];
                     forcing.seen.inside[i] = r[2 * d + 1] != 0.0;
                 }
-                let t0 = std::time::Instant::now();
                 dem.compute_forces(false);
                 dem_steps += dem.advance_to(h.time + h.dt)?;
                 dem_seconds += t0.elapsed().as_secs_f64();
@@ -119,9 +123,12 @@ pub fn serve<S: Space>(
                 r.step = h.step;
                 r.iteration = h.iteration;
                 link.send(r, &reply)?;
+                busy_seconds += busy.elapsed().as_secs_f64();
             }
             Some(Kind::Commit) => {
-                committed = dem.save();
+                let t0 = std::time::Instant::now();
+                committed.clone_from(&dem.state);
+                dem_seconds += t0.elapsed().as_secs_f64();
                 if h.flags & FLAG_FRAME != 0 {
                     write_frame(&dem)?;
                 }
@@ -130,6 +137,7 @@ pub fn serve<S: Space>(
                 reply.extend(cfg.probes.iter().map(|p| p.evaluate(&dem)));
                 let len = reply.len();
                 link.send(Header::new(Kind::Ack, 1, len), &reply)?;
+                busy_seconds += busy.elapsed().as_secs_f64();
             }
             Some(Kind::Rollback) => {
                 dem.restore(&committed);
@@ -138,8 +146,8 @@ pub fn serve<S: Space>(
             Some(Kind::Shutdown) => {
                 // What the fluid's summary reports for the particle side.
                 link.send(
-                    Header::new(Kind::Ack, 1, 2),
-                    &[dem_seconds, dem_steps as f64],
+                    Header::new(Kind::Ack, 1, 3),
+                    &[dem_seconds, dem_steps as f64, busy_seconds],
                 )?;
                 return Ok(());
             }

@@ -194,7 +194,7 @@ fn run_inner(
     })();
 
     // End the exchange (a failed run leaves it to the supervisor to stop the particles).
-    let mut dem = (0.0, 0.0);
+    let mut dem = (0.0, 0.0, 0.0);
     let result = match (&mut link, result) {
         (Some(l), Ok(())) => l.shutdown().map(|d| dem = d).map_err(anyhow::Error::from),
         (_, r) => r,
@@ -231,7 +231,9 @@ fn run_inner(
         summary.coupling = Some(CouplingStats {
             rollbacks: l.rollbacks,
             exchange_wait_seconds: l.seconds,
+            exchange_local_seconds: l.local_seconds,
             dem_seconds: dem.0,
+            particle_side_seconds: dem.2,
             dem_steps: dem.1 as u64,
             particles_outside_fluid: l.outside,
         });

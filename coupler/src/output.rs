@@ -163,8 +163,12 @@ pub struct CouplingStats {
     pub rollbacks: usize,
     /// Time the fluid spent in the exchange, waiting for the particles included, s.
     pub exchange_wait_seconds: f64,
-    /// Time the particle process spent in DEM sub-steps, s.
+    /// Of which the fluid's own part: locating particles, interpolating, Eqs. 2 and 18, s.
+    pub exchange_local_seconds: f64,
+    /// Time the particle process spent in DEM sub-steps (rollbacks included), s.
     pub dem_seconds: f64,
+    /// Time the particle process spent handling messages, its DEM work included, s.
+    pub particle_side_seconds: f64,
     /// DEM sub-steps taken (every Newton iteration redoes the step's sub-steps).
     pub dem_steps: u64,
     /// Particles outside the fluid at the last iteration.

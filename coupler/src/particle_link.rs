@@ -24,6 +24,7 @@ pub struct ParticleLink<'a> {
     f_pf_at_start: Vec<Vec2>,
     samples: Vec<ParticleSample>,
     volumes: Vec<f64>,
+    hints: Vec<u32>,
     outgoing: Vec<f64>,
     incoming: Vec<f64>,
     /// The last `Commit` acknowledgement: particle kinetic energy, then the particle probes.
@@ -32,6 +33,8 @@ pub struct ParticleLink<'a> {
     pub next_frame: f64,
     /// Seconds spent in the exchange (waiting for the particle process included).
     pub seconds: f64,
+    /// Of which: preparing and using the fields here (location, interpolation, Eqs. 2 and 18).
+    pub local_seconds: f64,
     /// Step attempts rolled back.
     pub rollbacks: usize,
     /// Particles outside the fluid at the last iteration.
@@ -73,11 +76,13 @@ impl<'a> ParticleLink<'a> {
             f_pf_at_start: Vec::new(),
             samples: Vec::with_capacity(n),
             volumes: Vec::new(),
+            hints: vec![u32::MAX; n],
             outgoing: Vec::new(),
             incoming,
             last_ack: vec![f64::NAN; 1 + probes],
             next_frame: f64::INFINITY,
             seconds: 0.0,
+            local_seconds: 0.0,
             rollbacks: 0,
             outside: 0,
             gravity_speed,
@@ -101,8 +106,14 @@ impl<'a> ParticleLink<'a> {
                 ..*s
             })
             .collect();
-        self.outside =
-            coupling::particles_to_nodes(nodes, mesh, &locator, &at_rest, &self.volumes)?;
+        self.outside = coupling::particles_to_nodes(
+            nodes,
+            mesh,
+            &locator,
+            &at_rest,
+            &self.volumes,
+            &mut self.hints,
+        )?;
         nodes.n_f_old.clone_from(&nodes.n_f);
         Ok(())
     }
@@ -142,14 +153,13 @@ impl<'a> ParticleLink<'a> {
         Ok(h)
     }
 
-    /// Ends the exchange; returns what the particle process reports: (DEM seconds, DEM steps).
-    pub fn shutdown(&mut self) -> Result<(f64, f64), FluidError> {
+    /// Ends the exchange; returns what the particle process reports: (DEM seconds, DEM steps,
+    /// seconds it spent handling messages, DEM included).
+    pub fn shutdown(&mut self) -> Result<(f64, f64, f64), FluidError> {
         self.outgoing.clear();
         self.call(Header::new(Kind::Shutdown, 0, 0), Kind::Ack)?;
-        Ok((
-            self.incoming.first().copied().unwrap_or(0.0),
-            self.incoming.get(1).copied().unwrap_or(0.0),
-        ))
+        let at = |k: usize| self.incoming.get(k).copied().unwrap_or(0.0);
+        Ok((at(0), at(1), at(2)))
     }
 }
 
@@ -169,7 +179,7 @@ impl Coupling for ParticleLink<'_> {
         let ff = fields_fields(2);
         self.outgoing.clear();
         for i in 0..self.n {
-            match locator.locate(nodes, mesh, self.x[i]) {
+            match locator.locate_near(nodes, mesh, self.x[i], &mut self.hints[i]) {
                 Some((e, w)) => {
                     let f = coupling::fields_at(nodes, mesh, e, w);
                     self.outgoing.extend_from_slice(&[
@@ -193,13 +203,20 @@ impl Coupling for ParticleLink<'_> {
         h.time = it.t;
         h.dt = it.dt;
         self.seconds += t0.elapsed().as_secs_f64();
+        self.local_seconds += t0.elapsed().as_secs_f64();
         self.call(h, Kind::State)?;
         let t1 = Instant::now();
         self.read_state();
         // Eq. 2 and Eq. 18 on the configuration of this iteration.
         coupling::node_volumes(nodes, mesh, &mut self.volumes);
-        self.outside =
-            coupling::particles_to_nodes(nodes, mesh, &locator, &self.samples, &self.volumes)?;
+        self.outside = coupling::particles_to_nodes(
+            nodes,
+            mesh,
+            &locator,
+            &self.samples,
+            &self.volumes,
+            &mut self.hints,
+        )?;
         // Change of the particle velocities since the previous iteration (tⁿ at k = 1).
         let reference = if it.k == 1 {
             &self.committed_v
@@ -215,6 +232,7 @@ impl Coupling for ParticleLink<'_> {
         let n = self.n.max(1) as f64;
         let change = (dv2 / n).sqrt() / ((v2 / n).sqrt().max(floor));
         self.seconds += t1.elapsed().as_secs_f64();
+        self.local_seconds += t1.elapsed().as_secs_f64();
         Ok(change)
     }
 

@@ -99,6 +99,25 @@ impl Locator {
         }
     }
 
+    /// [`Locator::locate`], trying element `hint` first (where the point was last time: a
+    /// particle moves little between Newton iterations); updates the hint.
+    pub fn locate_near(
+        &self,
+        nodes: &Nodes,
+        mesh: &Mesh,
+        p: Vec2,
+        hint: &mut u32,
+    ) -> Option<(usize, [f64; 3])> {
+        if let Some(el) = mesh.elements.get(*hint as usize) {
+            if let Some(n) = shape_functions(nodes, el, p) {
+                return Some((*hint as usize, n));
+            }
+        }
+        let found = self.locate(nodes, mesh, p);
+        *hint = found.map_or(u32::MAX, |(e, _)| e as u32);
+        found
+    }
+
     /// The element holding `p` and the shape-function values N_a(p) of its nodes, or `None`
     /// if `p` is outside the fluid.
     pub fn locate(&self, nodes: &Nodes, mesh: &Mesh, p: Vec2) -> Option<(usize, [f64; 3])> {
@@ -109,19 +128,24 @@ impl Locator {
         }
         let c = fy as usize * self.dims.0 + fx as usize;
         for &e in &self.elements[self.start[c] as usize..self.start[c + 1] as usize] {
-            let el = &mesh.elements[e as usize];
-            let [a, b, cc] = el.map(|i| nodes.x[i as usize]);
-            let area2 = (b - a).perp(&(cc - a));
-            let l0 = (b - p).perp(&(cc - p)) / area2;
-            let l1 = (cc - p).perp(&(a - p)) / area2;
-            let l2 = 1.0 - l0 - l1;
-            let tol = -1e-12;
-            if l0 >= tol && l1 >= tol && l2 >= tol {
-                return Some((e as usize, [l0, l1, l2]));
+            if let Some(n) = shape_functions(nodes, &mesh.elements[e as usize], p) {
+                return Some((e as usize, n));
             }
         }
         None
     }
+}
+
+/// The shape functions of triangle `el` at `p`, if `p` is inside it.
+#[inline]
+fn shape_functions(nodes: &Nodes, el: &[u32; 3], p: Vec2) -> Option<[f64; 3]> {
+    let [a, b, c] = el.map(|i| nodes.x[i as usize]);
+    let area2 = (b - a).perp(&(c - a));
+    let l0 = (b - p).perp(&(c - p)) / area2;
+    let l1 = (c - p).perp(&(a - p)) / area2;
+    let l2 = 1.0 - l0 - l1;
+    let tol = -1e-12;
+    (l0 >= tol && l1 >= tol && l2 >= tol).then_some([l0, l1, l2])
 }
 
 /// The fluid seen by a particle.
@@ -185,19 +209,21 @@ pub struct ParticleSample {
 /// (Eq. 18, with Step 7's sign), each particle shared among the nodes of its element by the
 /// shape functions. Returns how many particles lie outside the fluid (they exchange nothing).
 /// Fails if a node would be more than 90% solid (the mesh is too fine for the particles).
+/// `hints` holds each particle's element of the last call (see [`Locator::locate_near`]).
 pub fn particles_to_nodes(
     nodes: &mut Nodes,
     mesh: &Mesh,
     locator: &Locator,
     particles: &[ParticleSample],
     volumes: &[f64],
+    hints: &mut [u32],
 ) -> Result<usize, FluidError> {
     let n = nodes.len();
     let mut solid = vec![0.0; n];
     let mut drag = vec![Vec2::zeros(); n];
     let mut outside = 0;
-    for p in particles {
-        match locator.locate(nodes, mesh, p.x) {
+    for (p, hint) in particles.iter().zip(hints.iter_mut()) {
+        match locator.locate_near(nodes, mesh, p.x, hint) {
             Some((e, w)) => {
                 for k in 0..3 {
                     let j = mesh.elements[e][k] as usize;
