@@ -9,7 +9,8 @@
 //!   particle kinetic energy and the particle probes for the fluid's `series.csv` row.
 //! - `Rollback`: back to tⁿ. `Shutdown`: done.
 //!
-//! `State` records, per particle: x (D values), v (D), volume, mean drag over the step (D).
+//! `State` records, per particle: x (D values), v (D), volume, mean drag over the step (D),
+//! mean drag coefficient |F_d|/|slip|.
 //! `Fields` records: fluid velocity (D), ∇p (D), n_f, inside (1 or 0).
 
 use crate::exchange::protocol::FLAG_FRAME;
@@ -23,7 +24,7 @@ use std::time::Duration;
 
 /// Values per particle in a `State` message.
 pub fn state_fields(dim: usize) -> usize {
-    3 * dim + 1
+    3 * dim + 2
 }
 
 /// Values per particle in a `Fields` message.
@@ -45,6 +46,7 @@ fn state_payload<S: Space>(dem: &Dem<S>, out: &mut Vec<f64>) {
         for k in 0..S::DIM {
             out.push(dem.mean_drag[i][k]);
         }
+        out.push(dem.mean_beta[i]);
     }
 }
 

@@ -68,18 +68,23 @@ fn run_inner(
         progress,
     } = options;
     let cfg = scene.fluid.clone().context("the scene has no fluid")?;
-    let spacing = cfg.spacing;
     let mut solver = FluidSolver::new(cfg, &scene.walls, scene.gravity_2d())?;
     let particle_probes = scene.particles.as_ref().map_or(0, |p| p.probes.len());
-    let gravity_speed = (solver.gravity.norm() * spacing).sqrt();
+    // Scale of f^pf for the convergence test: 1% of the fluid's weight per unit volume.
+    let force_scale = 0.01
+        * scene.fluid.as_ref().map_or(1000.0, |f| f.density)
+        * solver.gravity.norm().max(1e-12);
     let mut link = match link {
         Some(t) => Some(
-            ParticleLink::begin(t, timeout, gravity_speed, particle_probes)
+            ParticleLink::begin(t, timeout, force_scale, particle_probes)
                 .context("starting the exchange with the particle process")?,
         ),
         None => None,
     };
     if let Some(l) = &mut link {
+        if let Some(p) = &scene.particles {
+            l.min_fraction = p.min_fluid_fraction;
+        }
         l.initialize(&mut solver.nodes, &solver.mesh)?;
     }
     let names = scene.probe_names();
@@ -236,6 +241,7 @@ fn run_inner(
             particle_side_seconds: dem.2,
             dem_steps: dem.1 as u64,
             particles_outside_fluid: l.outside,
+            fluid_fraction_limited: l.limited,
         });
     }
     let fs = solver.factor_stats();

@@ -173,6 +173,8 @@ pub struct CouplingStats {
     pub dem_steps: u64,
     /// Particles outside the fluid at the last iteration.
     pub particles_outside_fluid: usize,
+    /// Node-iterations at which n_f was held at `particles.min_fluid_fraction`.
+    pub fluid_fraction_limited: usize,
 }
 
 /// Newton iteration statistics.

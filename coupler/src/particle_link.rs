@@ -39,7 +39,13 @@ pub struct ParticleLink<'a> {
     pub rollbacks: usize,
     /// Particles outside the fluid at the last iteration.
     pub outside: usize,
-    gravity_speed: f64,
+    /// Lower limit of n_f at a node.
+    pub min_fraction: f64,
+    /// Node-iterations at which n_f was held at `min_fraction`.
+    pub limited: usize,
+    force_scale: f64,
+    f_pf_before: Vec<Vec2>,
+    n_f_before: Vec<f64>,
 }
 
 fn coupling_error(e: impl std::fmt::Display) -> FluidError {
@@ -51,7 +57,7 @@ impl<'a> ParticleLink<'a> {
     pub fn begin(
         link: &'a mut dyn Transport,
         timeout: Duration,
-        gravity_speed: f64,
+        force_scale: f64,
         probes: usize,
     ) -> Result<ParticleLink<'a>, ExchangeError> {
         link.send(Header::new(Kind::Begin, 0, 0), &[])?;
@@ -85,7 +91,11 @@ impl<'a> ParticleLink<'a> {
             local_seconds: 0.0,
             rollbacks: 0,
             outside: 0,
-            gravity_speed,
+            min_fraction: 0.2,
+            limited: 0,
+            force_scale,
+            f_pf_before: Vec::new(),
+            n_f_before: Vec::new(),
         };
         me.read_state();
         me.committed_x.clone_from(&me.x);
@@ -106,14 +116,17 @@ impl<'a> ParticleLink<'a> {
                 ..*s
             })
             .collect();
-        self.outside = coupling::particles_to_nodes(
+        let d = coupling::particles_to_nodes(
             nodes,
             mesh,
             &locator,
             &at_rest,
             &self.volumes,
             &mut self.hints,
+            self.min_fraction,
         )?;
+        self.outside = d.outside;
+        self.limited += d.limited;
         nodes.n_f_old.clone_from(&nodes.n_f);
         Ok(())
     }
@@ -130,6 +143,7 @@ impl<'a> ParticleLink<'a> {
                 x: self.x[i],
                 volume: r[4],
                 drag: Vec2::new(r[5], r[6]),
+                beta: r[7],
             });
         }
     }
@@ -196,7 +210,9 @@ impl Coupling for ParticleLink<'_> {
                     .extend_from_slice(&[0.0, 0.0, 0.0, 0.0, 1.0, 0.0]),
             }
         }
-        let v_before = self.v.clone();
+        // The exchanged fields before this iteration, to measure their change.
+        self.f_pf_before.clone_from(&nodes.f_pf);
+        self.n_f_before.clone_from(&nodes.n_f);
         let mut h = Header::new(Kind::Fields, self.n, ff);
         h.step = it.step;
         h.iteration = it.k as u64;
@@ -209,28 +225,32 @@ impl Coupling for ParticleLink<'_> {
         self.read_state();
         // Eq. 2 and Eq. 18 on the configuration of this iteration.
         coupling::node_volumes(nodes, mesh, &mut self.volumes);
-        self.outside = coupling::particles_to_nodes(
+        let d = coupling::particles_to_nodes(
             nodes,
             mesh,
             &locator,
             &self.samples,
             &self.volumes,
             &mut self.hints,
+            self.min_fraction,
         )?;
-        // Change of the particle velocities since the previous iteration (tⁿ at k = 1).
-        let reference = if it.k == 1 {
-            &self.committed_v
-        } else {
-            &v_before
-        };
-        let (mut dv2, mut v2) = (0.0, 0.0);
-        for (v, r) in self.v.iter().zip(reference) {
-            dv2 += (v - r).norm_squared();
-            v2 += v.norm_squared();
+        self.outside = d.outside;
+        self.limited += d.limited;
+        // Change of the exchanged fields over this iteration (Step 8 with the coupling):
+        // f^pf relative to its size, with a floor of 1% of the fluid's weight per volume
+        // ρ_f |g| (a particle-free region has no f^pf to be relative to), and n_f absolutely.
+        let (mut df2, mut f2, mut dn2, mut count) = (0.0, 0.0, 0.0, 0usize);
+        for j in 0..nodes.len() {
+            if self.volumes[j] > 0.0 {
+                df2 += (nodes.f_pf[j] - self.f_pf_before[j]).norm_squared();
+                f2 += nodes.f_pf[j].norm_squared();
+                dn2 += (nodes.n_f[j] - self.n_f_before[j]).powi(2);
+                count += 1;
+            }
         }
-        let floor = 1e-6 * self.gravity_speed;
-        let n = self.n.max(1) as f64;
-        let change = (dv2 / n).sqrt() / ((v2 / n).sqrt().max(floor));
+        let c = count.max(1) as f64;
+        let change =
+            ((df2 / c).sqrt() / (f2 / c).sqrt().max(self.force_scale)).max((dn2 / c).sqrt());
         self.seconds += t1.elapsed().as_secs_f64();
         self.local_seconds += t1.elapsed().as_secs_f64();
         Ok(change)

@@ -203,13 +203,93 @@ pub struct ParticleSample {
     pub volume: f64,
     /// Drag force F^d on the particle (fluid → particle), N/m, averaged over the step.
     pub drag: Vec2,
+    /// Drag coefficient |F^d| / |slip|, N s/m², averaged over the step.
+    pub beta: f64,
+}
+
+/// Moves particle volume from nodes fuller than `max_solid` of their volume to their mesh
+/// neighbours with room, in proportion to the room, over a few sweeps: where particles crowd
+/// into a small node (a cloud entering at the free surface, a bed against a wall) their volume
+/// is spread over the nodes around instead of being lost to a cap, so that Σ_j (1 − n_f) V_j
+/// stays the particles' volume and the mixture expands by exactly that.
+fn spill_over(mesh: &Mesh, volumes: &[f64], solid: &mut [f64], max_solid: f64) {
+    let n = volumes.len();
+    let over = |j: usize, s: &[f64]| s[j] - max_solid * volumes[j];
+    if !(0..n).any(|j| over(j, solid) > 0.0) {
+        return;
+    }
+    // Node neighbours through the elements (CSR, duplicates harmless).
+    let mut start = vec![0usize; n + 1];
+    for e in &mesh.elements {
+        for &i in e {
+            start[i as usize + 1] += 2;
+        }
+    }
+    for j in 0..n {
+        start[j + 1] += start[j];
+    }
+    let mut fill = start.clone();
+    let mut adjacent = vec![0u32; start[n]];
+    for e in &mesh.elements {
+        for k in 0..3 {
+            let i = e[k] as usize;
+            for m in 1..3 {
+                adjacent[fill[i]] = e[(k + m) % 3];
+                fill[i] += 1;
+            }
+        }
+    }
+    for _sweep in 0..20 {
+        let mut moved = false;
+        for j in 0..n {
+            let excess = over(j, solid);
+            if excess <= 0.0 {
+                continue;
+            }
+            let neighbours = &adjacent[start[j]..start[j + 1]];
+            let room: f64 = neighbours
+                .iter()
+                .map(|&i| (-over(i as usize, solid)).max(0.0))
+                .sum();
+            if room <= 0.0 {
+                continue;
+            }
+            let share = (excess / room).min(1.0);
+            let mut given = 0.0;
+            for &i in neighbours {
+                let r = (-over(i as usize, solid)).max(0.0);
+                let g = r * share;
+                solid[i as usize] += g;
+                given += g;
+            }
+            solid[j] -= given;
+            moved = true;
+        }
+        if !moved {
+            break;
+        }
+    }
+}
+
+/// What [`particles_to_nodes`] did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Distribution {
+    /// Particles outside the fluid (they exchange nothing).
+    pub outside: usize,
+    /// Nodes whose n_f was raised to the floor.
+    pub limited: usize,
 }
 
 /// n_f = 1 − (particle volume at the node) / V_j (Eq. 2) and f^pf = −(drag at the node) / V_j
 /// (Eq. 18, with Step 7's sign), each particle shared among the nodes of its element by the
-/// shape functions. Returns how many particles lie outside the fluid (they exchange nothing).
-/// Fails if a node would be more than 90% solid (the mesh is too fine for the particles).
-/// `hints` holds each particle's element of the last call (see [`Locator::locate_near`]).
+/// shape functions. `hints` holds each particle's element of the last call (see
+/// [`Locator::locate_near`]).
+///
+/// n_f stays at or above `min_fraction`: where particles crowd into the small volume of a
+/// free-surface node (a cloud entering the water), Eq. 2 on the mesh's resolution gives
+/// values no packing has, down to zero. The excess is first spread to neighbouring nodes
+/// ([`spill_over`]); only where the whole neighbourhood is full is n_f held at the limit, and
+/// that is reported (`Distribution::limited`, counted in `summary.json`), not silent.
 pub fn particles_to_nodes(
     nodes: &mut Nodes,
     mesh: &Mesh,
@@ -217,11 +297,14 @@ pub fn particles_to_nodes(
     particles: &[ParticleSample],
     volumes: &[f64],
     hints: &mut [u32],
-) -> Result<usize, FluidError> {
+    min_fraction: f64,
+) -> Result<Distribution, FluidError> {
     let n = nodes.len();
     let mut solid = vec![0.0; n];
     let mut drag = vec![Vec2::zeros(); n];
+    let mut beta = vec![0.0; n];
     let mut outside = 0;
+    let mut limited = 0;
     for (p, hint) in particles.iter().zip(hints.iter_mut()) {
         match locator.locate_near(nodes, mesh, p.x, hint) {
             Some((e, w)) => {
@@ -229,30 +312,36 @@ pub fn particles_to_nodes(
                     let j = mesh.elements[e][k] as usize;
                     solid[j] += w[k] * p.volume;
                     drag[j] += p.drag * w[k];
+                    beta[j] += p.beta * w[k];
                 }
             }
             None => outside += 1,
         }
     }
+    spill_over(mesh, volumes, &mut solid, 1.0 - min_fraction);
     for j in 0..n {
         if volumes[j] > 0.0 {
-            let n_f = 1.0 - solid[j] / volumes[j];
-            if n_f < 0.1 {
+            let mut n_f = 1.0 - solid[j] / volumes[j];
+            if !n_f.is_finite() {
                 return Err(FluidError::Coupling(format!(
-                    "node {j} at ({:.4}, {:.4}) would be {:.0}% particles: the fluid spacing is too small for the particles (use a spacing several particle diameters wide)",
-                    nodes.x[j].x,
-                    nodes.x[j].y,
-                    100.0 * (1.0 - n_f)
+                    "non-finite fluid fraction at node {j} ({:.4}, {:.4})",
+                    nodes.x[j].x, nodes.x[j].y
                 )));
+            }
+            if n_f < min_fraction * (1.0 - 1e-12) {
+                n_f = min_fraction;
+                limited += 1;
             }
             nodes.n_f[j] = n_f;
             nodes.f_pf[j] = -drag[j] / volumes[j];
+            nodes.drag_tangent[j] = beta[j] / volumes[j];
         } else {
             nodes.n_f[j] = 1.0;
             nodes.f_pf[j] = Vec2::zeros();
+            nodes.drag_tangent[j] = 0.0;
         }
     }
-    Ok(outside)
+    Ok(Distribution { outside, limited })
 }
 
 /// What the Newton loop tells the coupling about the current iteration.

@@ -39,6 +39,11 @@ pub struct Nodes {
     /// Particle-to-fluid force per unit volume f^pf at the node, N/m³ (Eq. 1, Eq. 18 with the sign
     /// of Step 7). Set by the coupling.
     pub f_pf: Vec<Vec2>,
+    /// Drag coefficient of the particles at the node per unit volume, β = |F_d| / |slip|
+    /// summed like f^pf, N s/m⁴. Not a force: the Newton matrix uses it as the derivative of
+    /// f^pf with respect to the fluid velocity, so that dense particle regions (where drag is
+    /// stiff) converge. Set by the coupling; 0 without particles.
+    pub drag_tangent: Vec<f64>,
     /// Pairs (lo, hi) of wall nodes that are neighbours along a wall polyline, sorted. Wall
     /// nodes are seeded first and never removed, so their indices stay valid for the whole run.
     pub wall_edges: Vec<(u32, u32)>,
@@ -64,6 +69,7 @@ impl Nodes {
         self.n_f.push(1.0);
         self.n_f_old.push(1.0);
         self.f_pf.push(Vec2::zeros());
+        self.drag_tangent.push(0.0);
     }
 
     /// Is node `i` a fluid node?
@@ -95,6 +101,7 @@ impl Nodes {
         filter(&mut self.n_f, keep);
         filter(&mut self.n_f_old, keep);
         filter(&mut self.f_pf, keep);
+        filter(&mut self.drag_tangent, keep);
     }
 
     /// Number of fluid nodes.

@@ -615,6 +615,12 @@ impl FluidSolver {
                 let fs = self.cfg.solver.free_surface_terms;
                 let n = dofs.n_velocity + dofs.n_pressure;
                 let (mesh, sc) = (&self.mesh, &mut self.scratch);
+                let nodes = &self.nodes;
+                let drag = nodes
+                    .drag_tangent
+                    .iter()
+                    .any(|&b| b != 0.0)
+                    .then_some((&nodes.drag_tangent[..], &nodes.n_f[..]));
                 let fill = |out: &mut dyn MatrixBuilder| {
                     out.reset(n);
                     assembly::coupled_matrix_entries(
@@ -626,6 +632,7 @@ impl FluidSolver {
                         dt,
                         scale,
                         fs,
+                        drag,
                         |r, c, v| out.add(r, c, v),
                     );
                 };

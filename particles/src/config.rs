@@ -50,6 +50,13 @@ pub struct DemConfig {
     /// Drag closure in a scene with fluid (`"consistent"`, `"paper_literal"`, `"archimedes"`).
     #[serde(default)]
     pub drag: crate::fluid_forces::DragClosure,
+    /// Lower limit of the fluid fraction n_f at a fluid node (scenes with fluid).
+    #[serde(default = "default_min_fluid_fraction")]
+    pub min_fluid_fraction: f64,
+}
+
+fn default_min_fluid_fraction() -> f64 {
+    0.2
 }
 
 fn default_overlap_tolerance() -> f64 {
@@ -383,6 +390,12 @@ impl DemConfig {
             Some(s) => positive("particles.skin", s)?,
             None => 0.5 * r_max,
         };
+        if !(self.min_fluid_fraction > 0.0 && self.min_fluid_fraction < 1.0) {
+            return Err(field(
+                "particles.min_fluid_fraction",
+                format!("must be in (0, 1), got {}", self.min_fluid_fraction),
+            ));
+        }
         if !(self.overlap_tolerance.is_finite() && self.overlap_tolerance >= 0.0) {
             return Err(field(
                 "particles.overlap_tolerance",

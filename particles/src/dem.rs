@@ -60,7 +60,10 @@ pub struct Dem<S: Space> {
     /// Mean drag on each particle over the last [`Dem::advance_to`] (what the fluid receives
     /// for Eq. 18, so that the momentum the particles gain is the momentum the fluid loses).
     pub mean_drag: Vec<S::Vector>,
+    /// Mean drag coefficient |F_d| / |slip| over the last [`Dem::advance_to`].
+    pub mean_beta: Vec<f64>,
     drag_now: Vec<S::Vector>,
+    beta_now: Vec<f64>,
     table: PairTable,
     pair_out: Vec<Interaction<S>>,
     pair_touching: Vec<bool>,
@@ -106,7 +109,9 @@ impl<S: Space> Dem<S> {
             dt,
             forcing: None,
             mean_drag: vec![S::zero(); n],
+            mean_beta: vec![0.0; n],
             drag_now: vec![S::zero(); n],
+            beta_now: vec![0.0; n],
             table,
             pair_out: Vec::new(),
             pair_touching: Vec::new(),
@@ -158,12 +163,16 @@ impl<S: Space> Dem<S> {
         let coupled = self.forcing.is_some();
         if coupled {
             self.mean_drag.iter_mut().for_each(|d| *d = S::zero());
+            self.mean_beta.iter_mut().for_each(|b| *b = 0.0);
         }
         for k in 0..n {
             self.step(h);
             if coupled {
                 for (m, &d) in self.mean_drag.iter_mut().zip(&self.drag_now) {
                     *m += d * (h / span);
+                }
+                for (m, &b) in self.mean_beta.iter_mut().zip(&self.beta_now) {
+                    *m += b * (h / span);
                 }
             }
             if k + 1 == n {
@@ -338,8 +347,9 @@ impl<S: Space> Dem<S> {
         if let Some(forcing) = &self.forcing {
             let p = &mut st.particles;
             for i in 0..p.len() {
-                let (drag, buoyancy) = forcing.forces(i, p.radius[i], p.v[i], gravity);
+                let (drag, buoyancy, beta) = forcing.forces(i, p.radius[i], p.v[i], gravity);
                 self.drag_now[i] = drag;
+                self.beta_now[i] = beta;
                 p.fluid_force[i] = drag + buoyancy;
             }
         }

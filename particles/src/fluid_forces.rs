@@ -259,16 +259,17 @@ impl<S: crate::Space> FluidForcing<S> {
         }
     }
 
-    /// (drag, buoyancy) on particle `i` of radius `r` moving at `v`, under `gravity`.
+    /// (drag, buoyancy, drag coefficient |F_d| / |slip|) on particle `i` of radius `r` moving
+    /// at `v`, under `gravity`.
     pub fn forces(
         &self,
         i: usize,
         r: f64,
         v: S::Vector,
         gravity: S::Vector,
-    ) -> (S::Vector, S::Vector) {
+    ) -> (S::Vector, S::Vector, f64) {
         if !self.seen.inside[i] {
-            return (S::zero(), S::zero());
+            return (S::zero(), S::zero(), 0.0);
         }
         let fluid_v = self.seen.velocity[i];
         let volume = S::volume(r);
@@ -316,6 +317,12 @@ impl<S: crate::Space> FluidForcing<S> {
                 b[k] = bv[k];
             }
         }
-        (d, b)
+        let slip = S::norm2(fluid_v - v).sqrt();
+        let beta = if slip > 0.0 {
+            S::norm2(d).sqrt() / slip
+        } else {
+            0.0
+        };
+        (d, b, beta)
     }
 }

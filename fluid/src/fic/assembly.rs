@@ -247,10 +247,27 @@ pub fn coupled_matrix_entries(
     dt: f64,
     pressure_scale: f64,
     free_surface_terms: bool,
+    drag: Option<(&[f64], &[f64])>,
     mut add: impl FnMut(usize, usize, f64),
 ) {
     let nv = dofs.n_velocity;
     velocity_matrix_entries(mesh, geo, dofs, mat, dt, 0.0, &mut add);
+    // With particles: −∂(f^pf/n_f)/∂v_f = β/n_f per unit volume, lumped on the diagonal. It
+    // changes the iteration matrix only, not the residual, so the converged step is the same.
+    if let Some((beta, n_f)) = drag {
+        for (e, t) in mesh.elements.iter().zip(&geo.triangles) {
+            for &i in e {
+                let ri = dofs.velocity[i as usize];
+                let b = beta[i as usize];
+                if ri == NONE || b == 0.0 {
+                    continue;
+                }
+                let w = t.volume / 3.0 * b / n_f[i as usize];
+                add(ri as usize, ri as usize, w);
+                add(ri as usize + 1, ri as usize + 1, w);
+            }
+        }
+    }
     gradient_matrix_entries(mesh, geo, dofs, |r, c, v| {
         add(r, nv + c, v);
         add(nv + c, r, v);
@@ -398,7 +415,10 @@ pub fn pressure_rhs(
         };
         let load: Vec2 = n.iter().map(|&i| s.f_pf[i] / s.n_f[i]).sum::<Vec2>() / 3.0;
         let static_force = s.body_force + load;
-        let rate: [f64; 3] = n.map(|i| (s.n_f[i] - s.n_f_old[i]) / (dt * s.n_f[i]));
+        // (1/n_f) Dn_f/Dt as D(ln n_f)/Dt: exact for any jump of n_f over the step, so n_f
+        // going down and back up (a particle crossing element boundaries to and fro) returns
+        // the volume it took, where (Δn_f / n_f) / Δt would drift.
+        let rate: [f64; 3] = n.map(|i| (s.n_f[i] / s.n_f_old[i]).ln() / dt);
         for i in 0..3 {
             let ri = dofs.pressure[n[i]] as usize;
             let mut v = div - tau * tc.volume * tc.grad[i].dot(&static_force);
