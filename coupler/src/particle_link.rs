@@ -46,6 +46,8 @@ pub struct ParticleLink<'a> {
     force_scale: f64,
     f_pf_before: Vec<Vec2>,
     n_f_before: Vec<f64>,
+    residual: Vec<f64>,
+    omega: f64,
 }
 
 fn coupling_error(e: impl std::fmt::Display) -> FluidError {
@@ -96,6 +98,8 @@ impl<'a> ParticleLink<'a> {
             force_scale,
             f_pf_before: Vec::new(),
             n_f_before: Vec::new(),
+            residual: Vec::new(),
+            omega: 0.5,
         };
         me.read_state();
         me.committed_x.clone_from(&me.x);
@@ -177,6 +181,43 @@ impl<'a> ParticleLink<'a> {
     }
 }
 
+impl ParticleLink<'_> {
+    /// Aitken-relaxed update of the exchanged fields (Irons & Tuck; Küttler & Wall 2008 for
+    /// partitioned coupling): x^k = x^{k−1} + ω_k (x̃^k − x^{k−1}), with ω_1 = 1 and
+    /// ω_k = −ω_{k−1} r^{k−1}·(r^k − r^{k−1}) / |r^k − r^{k−1}|², held in [0.1, 1]. Without it the
+    /// fluid–particle iteration can swing from one iterate to the next where particles enter the
+    /// water densely. Only the iteration changes: a converged step has x̃ = x.
+    fn relax(&mut self, k: usize, nodes: &mut Nodes) {
+        let n = nodes.len();
+        // r = x̃ − x^{k−1} over (f^pf scaled by the force scale, n_f).
+        let mut r = Vec::with_capacity(3 * n);
+        for j in 0..n {
+            let df = (nodes.f_pf[j] - self.f_pf_before[j]) / self.force_scale;
+            r.extend_from_slice(&[df.x, df.y, nodes.n_f[j] - self.n_f_before[j]]);
+        }
+        let omega = if k == 1 || self.residual.len() != r.len() {
+            1.0
+        } else {
+            let (mut num, mut den) = (0.0, 0.0);
+            for (a, b) in self.residual.iter().zip(&r) {
+                num += a * (b - a);
+                den += (b - a) * (b - a);
+            }
+            if den > 0.0 {
+                (-self.omega * num / den).clamp(0.1, 1.0)
+            } else {
+                self.omega
+            }
+        };
+        for j in 0..n {
+            nodes.f_pf[j] = self.f_pf_before[j] + (nodes.f_pf[j] - self.f_pf_before[j]) * omega;
+            nodes.n_f[j] = self.n_f_before[j] + (nodes.n_f[j] - self.n_f_before[j]) * omega;
+        }
+        self.omega = omega;
+        self.residual = r;
+    }
+}
+
 impl Coupling for ParticleLink<'_> {
     fn iterate(
         &mut self,
@@ -236,6 +277,7 @@ impl Coupling for ParticleLink<'_> {
         )?;
         self.outside = d.outside;
         self.limited += d.limited;
+        self.relax(it.k, nodes);
         // Change of the exchanged fields over this iteration (Step 8 with the coupling):
         // f^pf relative to its size, with a floor of 1% of the fluid's weight per volume
         // ρ_f |g| (a particle-free region has no f^pf to be relative to), and n_f absolutely.
