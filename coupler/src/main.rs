@@ -366,6 +366,20 @@ fn print_summary(out: &Path, wall: f64) {
         );
     } else {
         print_fluid_line(&s, wall);
+        if let Some(c) = s["coupling"].as_object() {
+            let exchange = s["phase_seconds"]["exchange"].as_f64().unwrap_or(0.0);
+            let dem = s["phase_seconds"]["dem"].as_f64().unwrap_or(0.0);
+            let total = s["wall_seconds"].as_f64().unwrap_or(0.0).max(1e-12);
+            println!(
+                "  {} particles: {} DEM steps in {:.1} s ({:.0}% of the run), exchange {:.1}% of the run, {} rollbacks",
+                s["particle_count"],
+                c["dem_steps"],
+                dem,
+                100.0 * dem / total,
+                100.0 * exchange / total,
+                c["rollbacks"],
+            );
+        }
     }
     if let Some(p) = s["probes"].as_object() {
         for (k, v) in p {
