@@ -84,13 +84,29 @@ pub fn serve<S: Space>(
     };
     write_frame(&dem)?;
     let (d, sf, ff) = (S::DIM, state_fields(S::DIM), fields_fields(S::DIM));
-    let mut incoming = Vec::new();
     let mut reply = Vec::new();
     let (mut dem_seconds, mut dem_steps) = (0.0, 0usize);
     // Time spent handling messages (DEM work included), for the exchange accounting.
     let mut busy_seconds = 0.0;
+    // Time writing VTK frames (the `output` phase, not the exchange).
+    let mut output_seconds = 0.0;
     loop {
-        let h = link.receive(timeout, &mut incoming)?;
+        // Fields are read where they lie; other messages carry no payload we need.
+        let forcing = dem.forcing.as_mut().expect("set above");
+        let h = link.receive_with(timeout, &mut |h, data| {
+            if h.kind() == Some(Kind::Fields) && h.records as usize == n && h.fields as usize == ff
+            {
+                for i in 0..n {
+                    let r = &data[i * ff..(i + 1) * ff];
+                    for k in 0..d {
+                        forcing.seen.velocity[i][k] = r[k];
+                        forcing.seen.grad_p[i][k] = r[d + k];
+                    }
+                    forcing.seen.fraction[i] = r[2 * d];
+                    forcing.seen.inside[i] = r[2 * d + 1] != 0.0;
+                }
+            }
+        })?;
         let busy = std::time::Instant::now();
         match h.kind() {
             Some(Kind::Begin) => {
@@ -104,19 +120,10 @@ pub fn serve<S: Space>(
                         h.records, h.fields
                     )));
                 }
-                // Rolling back to tⁿ is DEM work, counted with the sub-steps.
+                // Rolling back to tⁿ is DEM work, counted with the sub-steps. (The fields were
+                // read into the forcing on receipt; `restore` leaves the forcing alone.)
                 let t0 = std::time::Instant::now();
                 dem.restore(&committed);
-                let forcing = dem.forcing.as_mut().expect("set above");
-                for i in 0..n {
-                    let r = &incoming[i * ff..(i + 1) * ff];
-                    for k in 0..d {
-                        forcing.seen.velocity[i][k] = r[k];
-                        forcing.seen.grad_p[i][k] = r[d + k];
-                    }
-                    forcing.seen.fraction[i] = r[2 * d];
-                    forcing.seen.inside[i] = r[2 * d + 1] != 0.0;
-                }
                 dem.compute_forces(false);
                 dem_steps += dem.advance_to(h.time + h.dt)?;
                 dem_seconds += t0.elapsed().as_secs_f64();
@@ -132,7 +139,9 @@ pub fn serve<S: Space>(
                 committed.clone_from(&dem.state);
                 dem_seconds += t0.elapsed().as_secs_f64();
                 if h.flags & FLAG_FRAME != 0 {
+                    let t1 = std::time::Instant::now();
                     write_frame(&dem)?;
+                    output_seconds += t1.elapsed().as_secs_f64();
                 }
                 reply.clear();
                 reply.push(dem.particles().kinetic_energy());
@@ -148,8 +157,8 @@ pub fn serve<S: Space>(
             Some(Kind::Shutdown) => {
                 // What the fluid's summary reports for the particle side.
                 link.send(
-                    Header::new(Kind::Ack, 1, 3),
-                    &[dem_seconds, dem_steps as f64, busy_seconds],
+                    Header::new(Kind::Ack, 1, 4),
+                    &[dem_seconds, dem_steps as f64, busy_seconds, output_seconds],
                 )?;
                 return Ok(());
             }

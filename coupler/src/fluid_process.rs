@@ -6,7 +6,7 @@ use crate::exchange::Transport;
 use crate::output::{
     self, CouplingStats, IterationStats, PhaseSeconds, Row, Series, SolverStats, Summary,
 };
-use crate::particle_link::ParticleLink;
+use crate::particle_link::{ParticleLink, ParticleSide};
 use crate::scene::Scene;
 use anyhow::{Context, Result};
 use fluid::FluidSolver;
@@ -199,7 +199,7 @@ fn run_inner(
     })();
 
     // End the exchange (a failed run leaves it to the supervisor to stop the particles).
-    let mut dem = (0.0, 0.0, 0.0);
+    let mut dem = ParticleSide::default();
     let result = match (&mut link, result) {
         (Some(l), Ok(())) => l.shutdown().map(|d| dem = d).map_err(anyhow::Error::from),
         (_, r) => r,
@@ -227,9 +227,12 @@ fn run_inner(
         remesh: times.remesh,
         assemble: times.assemble,
         solve: times.solve,
-        dem: dem.0,
-        exchange: link.as_ref().map_or(0.0, |l| (l.seconds - dem.0).max(0.0)),
-        output: output_seconds,
+        dem: dem.dem_seconds,
+        // The fluid's wait, less the particle process's DEM work and frame writing.
+        exchange: link.as_ref().map_or(0.0, |l| {
+            (l.seconds - dem.dem_seconds - dem.output_seconds).max(0.0)
+        }),
+        output: output_seconds + dem.output_seconds,
     };
     if let Some(l) = &link {
         summary.particle_count = l.n;
@@ -237,9 +240,9 @@ fn run_inner(
             rollbacks: l.rollbacks,
             exchange_wait_seconds: l.seconds,
             exchange_local_seconds: l.local_seconds,
-            dem_seconds: dem.0,
-            particle_side_seconds: dem.2,
-            dem_steps: dem.1 as u64,
+            dem_seconds: dem.dem_seconds,
+            particle_side_seconds: dem.busy_seconds,
+            dem_steps: dem.dem_steps,
             particles_outside_fluid: l.outside,
             fluid_fraction_limited: l.limited,
         });

@@ -11,6 +11,19 @@ use fluid::nodes::{Nodes, Vec2};
 use fluid::FluidError;
 use std::time::{Duration, Instant};
 
+/// What the particle process reports at the end of a run.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ParticleSide {
+    /// Seconds of DEM work (sub-steps, rollbacks, commits).
+    pub dem_seconds: f64,
+    /// DEM sub-steps taken.
+    pub dem_steps: u64,
+    /// Seconds spent handling messages, DEM work and output included.
+    pub busy_seconds: f64,
+    /// Seconds writing VTK frames.
+    pub output_seconds: f64,
+}
+
 /// The link to the particle process.
 pub struct ParticleLink<'a> {
     link: &'a mut dyn Transport,
@@ -135,21 +148,15 @@ impl<'a> ParticleLink<'a> {
         Ok(())
     }
 
-    /// Reads a `State` payload into positions, velocities and samples.
+    /// Reads the `State` payload of `begin` (kept in `incoming`).
     fn read_state(&mut self) {
-        let sf = state_fields(2);
-        self.samples.clear();
-        for i in 0..self.n {
-            let r = &self.incoming[i * sf..(i + 1) * sf];
-            self.x[i] = Vec2::new(r[0], r[1]);
-            self.v[i] = Vec2::new(r[2], r[3]);
-            self.samples.push(ParticleSample {
-                x: self.x[i],
-                volume: r[4],
-                drag: Vec2::new(r[5], r[6]),
-                beta: r[7],
-            });
-        }
+        read_state(
+            &self.incoming,
+            state_fields(2),
+            &mut self.x,
+            &mut self.v,
+            &mut self.samples,
+        );
     }
 
     fn call(&mut self, header: Header, expect: Kind) -> Result<Header, FluidError> {
@@ -157,10 +164,22 @@ impl<'a> ParticleLink<'a> {
         self.link
             .send(header, &self.outgoing)
             .map_err(coupling_error)?;
-        let h = self
-            .link
-            .receive(self.timeout, &mut self.incoming)
-            .map_err(coupling_error)?;
+        let h = if expect == Kind::State {
+            // Read the particle state where it lies.
+            let (n, sf) = (self.n, state_fields(2));
+            let (x, v, samples) = (&mut self.x, &mut self.v, &mut self.samples);
+            self.link
+                .receive_with(self.timeout, &mut |h, data| {
+                    if h.kind() == Some(Kind::State) && h.records as usize == n {
+                        read_state(data, sf, x, v, samples);
+                    }
+                })
+                .map_err(coupling_error)?
+        } else {
+            self.link
+                .receive(self.timeout, &mut self.incoming)
+                .map_err(coupling_error)?
+        };
         self.seconds += t0.elapsed().as_secs_f64();
         if h.kind() != Some(expect) {
             return Err(coupling_error(format!(
@@ -168,16 +187,53 @@ impl<'a> ParticleLink<'a> {
                 h.kind()
             )));
         }
+        if expect == Kind::State
+            && (h.records as usize != self.n || h.fields as usize != state_fields(2))
+        {
+            return Err(coupling_error(format!(
+                "the particle state has {} × {} values, expected {} × {}",
+                h.records,
+                h.fields,
+                self.n,
+                state_fields(2)
+            )));
+        }
         Ok(h)
     }
 
-    /// Ends the exchange; returns what the particle process reports: (DEM seconds, DEM steps,
-    /// seconds it spent handling messages, DEM included).
-    pub fn shutdown(&mut self) -> Result<(f64, f64, f64), FluidError> {
+    /// Ends the exchange; returns what the particle process reports.
+    pub fn shutdown(&mut self) -> Result<ParticleSide, FluidError> {
         self.outgoing.clear();
         self.call(Header::new(Kind::Shutdown, 0, 0), Kind::Ack)?;
         let at = |k: usize| self.incoming.get(k).copied().unwrap_or(0.0);
-        Ok((at(0), at(1), at(2)))
+        Ok(ParticleSide {
+            dem_seconds: at(0),
+            dem_steps: at(1) as u64,
+            busy_seconds: at(2),
+            output_seconds: at(3),
+        })
+    }
+}
+
+/// A `State` payload into positions, velocities and samples.
+fn read_state(
+    data: &[f64],
+    sf: usize,
+    x: &mut [Vec2],
+    v: &mut [Vec2],
+    samples: &mut Vec<ParticleSample>,
+) {
+    samples.clear();
+    for i in 0..x.len() {
+        let r = &data[i * sf..(i + 1) * sf];
+        x[i] = Vec2::new(r[0], r[1]);
+        v[i] = Vec2::new(r[2], r[3]);
+        samples.push(ParticleSample {
+            x: x[i],
+            volume: r[4],
+            drag: Vec2::new(r[5], r[6]),
+            beta: r[7],
+        });
     }
 }
 
@@ -263,7 +319,6 @@ impl Coupling for ParticleLink<'_> {
         self.local_seconds += t0.elapsed().as_secs_f64();
         self.call(h, Kind::State)?;
         let t1 = Instant::now();
-        self.read_state();
         // Eq. 2 and Eq. 18 on the configuration of this iteration.
         coupling::node_volumes(nodes, mesh, &mut self.volumes);
         let d = coupling::particles_to_nodes(

@@ -43,10 +43,10 @@ impl Transport for LocalEnd {
             })
     }
 
-    fn receive(
+    fn receive_with(
         &mut self,
         timeout: Duration,
-        payload: &mut Vec<f64>,
+        read: &mut dyn FnMut(&Header, &[f64]),
     ) -> Result<Header, ExchangeError> {
         let (header, data) = self.rx.recv_timeout(timeout).map_err(|e| match e {
             RecvTimeoutError::Timeout => ExchangeError::Timeout {
@@ -59,8 +59,7 @@ impl Transport for LocalEnd {
             },
         })?;
         self.seq.check(&header, &data)?;
-        payload.clear();
-        payload.extend_from_slice(&data);
+        read(&header, &data);
         Ok(header)
     }
 }

@@ -70,12 +70,25 @@ impl Side {
 pub trait Transport {
     /// Sends a message; the transport sets `sequence` and `checksum`.
     fn send(&mut self, header: Header, payload: &[f64]) -> Result<(), ExchangeError>;
+    /// Waits at most `timeout` for the next message and hands its checked payload to `read`
+    /// where it lies (in shared memory, without a copy).
+    fn receive_with(
+        &mut self,
+        timeout: Duration,
+        read: &mut dyn FnMut(&Header, &[f64]),
+    ) -> Result<Header, ExchangeError>;
+
     /// Waits at most `timeout` for the next message and copies its payload into `payload`.
     fn receive(
         &mut self,
         timeout: Duration,
         payload: &mut Vec<f64>,
-    ) -> Result<Header, ExchangeError>;
+    ) -> Result<Header, ExchangeError> {
+        self.receive_with(timeout, &mut |_, data| {
+            payload.clear();
+            payload.extend_from_slice(data);
+        })
+    }
 }
 
 /// Sequence and checksum bookkeeping shared by the transports.

@@ -157,20 +157,18 @@ impl Transport for ShmEnd {
         Ok(())
     }
 
-    fn receive(
+    fn receive_with(
         &mut self,
         timeout: Duration,
-        payload: &mut Vec<f64>,
+        read: &mut dyn FnMut(&Header, &[f64]),
     ) -> Result<Header, ExchangeError> {
         let start = Instant::now();
         let mut last_cleanup = start;
         loop {
             if let Some(sample) = self.subscriber.receive().map_err(ipc("receiving"))? {
                 let header = *sample.user_header();
-                payload.clear();
-                payload.extend_from_slice(sample.payload());
-                drop(sample);
-                self.seq.check(&header, payload)?;
+                self.seq.check(&header, sample.payload())?;
+                read(&header, sample.payload());
                 self.peer_seen = true;
                 return Ok(header);
             }
