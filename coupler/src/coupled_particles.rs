@@ -11,7 +11,7 @@
 //!
 //! `State` records, per particle: x (D values), v (D), volume, mean drag over the step (D),
 //! mean drag coefficient |F_d|/|slip|.
-//! `Fields` records: fluid velocity (D), ∇p (D), n_f, inside (1 or 0).
+//! `Fields` records: fluid velocity (D), ∇p (D), n_f, submerged fraction (0 outside the fluid).
 
 use crate::exchange::protocol::FLAG_FRAME;
 use crate::exchange::{ExchangeError, Header, Kind, Transport};
@@ -103,7 +103,7 @@ pub fn serve<S: Space>(
                         forcing.seen.grad_p[i][k] = r[d + k];
                     }
                     forcing.seen.fraction[i] = r[2 * d];
-                    forcing.seen.inside[i] = r[2 * d + 1] != 0.0;
+                    forcing.seen.submerged[i] = r[2 * d + 1];
                 }
             }
         })?;

@@ -287,11 +287,14 @@ impl Coupling for ParticleLink<'_> {
         }
         // Fluid at the particle centres (positions of the last iteration, tⁿ at k = 1).
         let locator = Locator::new(nodes, mesh);
+        let surface = coupling::Surface::new(nodes, mesh);
         let ff = fields_fields(2);
         self.outgoing.clear();
         for i in 0..self.n {
-            match locator.locate_near(nodes, mesh, self.x[i], &mut self.hints[i]) {
-                Some((e, w)) => {
+            let located = locator.locate_near(nodes, mesh, self.x[i], &mut self.hints[i]);
+            let radius = (self.samples[i].volume / std::f64::consts::PI).sqrt();
+            match surface.submerged(nodes, mesh, self.x[i], radius, located) {
+                Some((fraction, e, w)) => {
                     let f = coupling::fields_at(nodes, mesh, e, w);
                     self.outgoing.extend_from_slice(&[
                         f.velocity.x,
@@ -299,7 +302,7 @@ impl Coupling for ParticleLink<'_> {
                         f.grad_p.x,
                         f.grad_p.y,
                         f.n_f,
-                        1.0,
+                        fraction,
                     ]);
                 }
                 None => self

@@ -170,3 +170,51 @@ fn killing_either_process_stops_the_run_cleanly() {
     kill_worker("particles");
     kill_worker("fluid");
 }
+
+/// A light disc (ρ = 500, r = 2 mm) rises to the free surface and floats there: over the
+/// last half second its centre stays within a radius of the local water surface (the waterline
+/// crosses the disc), and no step fails to converge. (It does not come to rest: it bobs, see
+/// validation/README.md.)
+#[test]
+fn a_light_disc_rises_and_floats_at_the_free_surface() {
+    let dir = temp_dir("rising");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/rising_disc.toml");
+    let text = std::fs::read_to_string(path).unwrap();
+    let (ok, err, out) = run(&dir, &text, &[]);
+    assert!(ok, "{err}");
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let y = column(&series, "particle_y:0");
+    let surface = column(&series, "surface_y");
+    let r = 0.002;
+    let arrival = y
+        .iter()
+        .zip(&surface)
+        .find(|(p, s)| p.1 > s.1 - r)
+        .expect("it reaches the surface")
+        .0
+         .0;
+    let offsets: Vec<f64> = y
+        .iter()
+        .zip(&surface)
+        .filter(|(p, _)| p.0 >= 1.5)
+        .map(|(p, s)| p.1 - s.1)
+        .collect();
+    let (lo, hi) = offsets
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    println!(
+        "rising disc: at the surface at t = {arrival:.3} s; over 1.5-2 s its centre is {:.2} to {:+.2} mm from the surface",
+        1e3 * lo,
+        1e3 * hi
+    );
+    assert!(arrival < 1.2);
+    assert!(
+        lo > -r && hi < r,
+        "not floating: centre {lo}..{hi} m from the surface"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["unconverged_steps"], 0);
+}

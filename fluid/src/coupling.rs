@@ -182,6 +182,94 @@ pub fn fields_at(nodes: &Nodes, mesh: &Mesh, e: usize, n: [f64; 3]) -> FieldsAt 
     }
 }
 
+/// The free surface seen by particles that touch it.
+pub struct Surface {
+    /// Free-surface edges (a, b, element), a → b with the fluid on the left.
+    edges: Vec<(Vec2, Vec2, usize)>,
+}
+
+impl Surface {
+    /// The free-surface edges of `mesh` at the current positions.
+    pub fn new(nodes: &Nodes, mesh: &Mesh) -> Surface {
+        Surface {
+            edges: mesh
+                .free_surface
+                .iter()
+                .map(|e| {
+                    (
+                        nodes.x[e.a as usize],
+                        nodes.x[e.b as usize],
+                        e.element as usize,
+                    )
+                })
+                .collect(),
+        }
+    }
+
+    /// How much of a disc of radius `r` at `p` is in the fluid, and where to read the fluid it
+    /// sees. A disc whose centre lies in an element (`located`) away from the free surface is
+    /// wholly submerged. Near the surface the nearest free-surface edge is taken as flat and the
+    /// fraction is the area of the disc on its fluid side, so that buoyancy and drag fade out as
+    /// a particle breaches the surface instead of switching off (a floating particle then finds
+    /// its waterline). A centre outside the fluid reads the fluid at the closest point of that
+    /// edge. Returns (fraction, element, shape functions), or `None` out of reach of the fluid.
+    pub fn submerged(
+        &self,
+        nodes: &Nodes,
+        mesh: &Mesh,
+        p: Vec2,
+        r: f64,
+        located: Option<(usize, [f64; 3])>,
+    ) -> Option<(f64, usize, [f64; 3])> {
+        if let Some((e, _)) = located {
+            let near_surface = mesh.elements[e]
+                .iter()
+                .any(|&i| mesh.on_surface[i as usize]);
+            if !near_surface {
+                return located.map(|(e, n)| (1.0, e, n));
+            }
+        }
+        // The nearest free-surface edge.
+        let mut best: Option<(f64, Vec2, usize)> = None;
+        for &(a, b, e) in &self.edges {
+            let ab = b - a;
+            let t = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+            let q = a + ab * t;
+            let dist = (p - q).norm();
+            if best.is_none_or(|(d, ..)| dist < d) {
+                best = Some((dist, q, e));
+            }
+        }
+        let Some((dist, q, e)) = best else {
+            return located.map(|(e, n)| (1.0, e, n));
+        };
+        if dist >= r {
+            // Farther than a radius from the surface: all in, or all out.
+            return located.map(|(e, n)| (1.0, e, n));
+        }
+        // Depth of the centre below the surface: positive in the fluid, negative above it.
+        let depth = if located.is_some() { dist } else { -dist };
+        // Area of the disc beyond a chord at |depth| from its centre, over π r².
+        let d = depth.abs().min(r);
+        let segment =
+            (r * r * (d / r).acos() - d * (r * r - d * d).sqrt()) / (std::f64::consts::PI * r * r);
+        let fraction = if depth >= 0.0 { 1.0 - segment } else { segment };
+        let (element, n) = match located {
+            Some((e, n)) => (e, n),
+            None => {
+                // Shape functions at the edge point q (on the element's boundary).
+                let el = mesh.elements[e];
+                let [a, b, c] = el.map(|i| nodes.x[i as usize]);
+                let area2 = (b - a).perp(&(c - a));
+                let l0 = (b - q).perp(&(c - q)) / area2;
+                let l1 = (c - q).perp(&(a - q)) / area2;
+                (e, [l0, l1, 1.0 - l0 - l1])
+            }
+        };
+        Some((fraction, element, n))
+    }
+}
+
 /// V_j: a third of the area of every element around node j (0 for a node in no element).
 pub fn node_volumes(nodes: &Nodes, mesh: &Mesh, volumes: &mut Vec<f64>) {
     volumes.clear();

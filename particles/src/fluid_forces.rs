@@ -226,8 +226,9 @@ pub struct FluidSeen<S: crate::Space> {
     pub grad_p: Vec<S::Vector>,
     /// Fluid volume fraction at the centre.
     pub fraction: Vec<f64>,
-    /// False for a particle outside the fluid (no fluid force).
-    pub inside: Vec<bool>,
+    /// Fraction of the particle in the fluid (0 outside: no fluid force; between 0 and 1 while
+    /// it crosses the free surface: buoyancy and drag scaled by it).
+    pub submerged: Vec<f64>,
 }
 
 /// Everything the DEM needs to apply fluid forces during its sub-steps.
@@ -254,7 +255,7 @@ impl<S: crate::Space> FluidForcing<S> {
                 velocity: vec![S::zero(); n],
                 grad_p: vec![S::zero(); n],
                 fraction: vec![1.0; n],
-                inside: vec![false; n],
+                submerged: vec![0.0; n],
             },
         }
     }
@@ -268,7 +269,8 @@ impl<S: crate::Space> FluidForcing<S> {
         v: S::Vector,
         gravity: S::Vector,
     ) -> (S::Vector, S::Vector, f64) {
-        if !self.seen.inside[i] {
+        let submerged = self.seen.submerged[i];
+        if submerged <= 0.0 {
             return (S::zero(), S::zero(), 0.0);
         }
         let fluid_v = self.seen.velocity[i];
@@ -317,6 +319,8 @@ impl<S: crate::Space> FluidForcing<S> {
                 b[k] = bv[k];
             }
         }
+        d *= submerged;
+        b *= submerged;
         let slip = S::norm2(fluid_v - v).sqrt();
         let beta = if slip > 0.0 {
             S::norm2(d).sqrt() / slip

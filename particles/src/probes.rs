@@ -222,8 +222,8 @@ impl ParticleProbe {
                         .seen
                         .fraction
                         .iter()
-                        .zip(&f.seen.inside)
-                        .filter(|(_, &inside)| inside)
+                        .zip(&f.seen.submerged)
+                        .filter(|(_, &s)| s > 0.0)
                         .fold((0.0, 0usize), |(s, n), (&x, _)| (s + x, n + 1));
                     if n > 0 {
                         sum / n as f64
