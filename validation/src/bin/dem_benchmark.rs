@@ -165,6 +165,8 @@ fn main() -> Result<()> {
     let have_liggghts = !args.no_liggghts
         && Command::new("liggghts")
             .arg("-h")
+            // It writes log.liggghts into its working directory.
+            .current_dir(std::env::temp_dir())
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::null())
             .status()
