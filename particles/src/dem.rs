@@ -20,6 +20,8 @@ use crate::walls::Wall;
 use crate::DemError;
 use rayon::prelude::*;
 
+mod team;
+
 /// Everything that changes during a run; [`Dem::save`] copies it, [`Dem::restore`] puts it back.
 #[derive(Debug, Clone)]
 pub struct State<S: Space> {
@@ -70,6 +72,9 @@ pub struct Dem<S: Space> {
     wall_out: Vec<Interaction<S>>,
     wall_touching: Vec<bool>,
 }
+
+/// Below this many particles the sub-steps run on one thread even when more are available.
+const TEAM_MIN_PARTICLES: usize = 256;
 
 /// Minimum work per rayon task (particles or contacts): large enough that a task costs
 /// several microseconds, so that waking a second thread pays.
@@ -165,6 +170,13 @@ impl<S: Space> Dem<S> {
             self.mean_drag.iter_mut().for_each(|d| *d = S::zero());
             self.mean_beta.iter_mut().for_each(|b| *b = 0.0);
         }
+        let threads = rayon::current_num_threads();
+        if threads > 1 && self.state.particles.len() >= TEAM_MIN_PARTICLES {
+            self.steps_on_team(n, h, span, threads);
+            self.state.t = t_target;
+            self.check_finite()?;
+            return Ok(n);
+        }
         for k in 0..n {
             self.step(h);
             if coupled {
@@ -237,27 +249,16 @@ impl<S: Space> Dem<S> {
     }
 
     fn compute_forces_with(&mut self, h: f64, update_history: bool) {
-        let law = self.law;
-        let table = &self.table;
-        let walls = &self.walls;
-        let st = &mut self.state;
-        let p = &st.particles;
-        let nb = &mut st.neighbours;
-        let eval = |tangential| Evaluation {
-            dim: S::DIM,
-            dt: h,
-            tangential,
+        self.size_contact_outputs();
+        let k = Kernels {
+            law: &self.law,
+            table: &self.table,
+            walls: &self.walls,
+            p: &self.state.particles,
             update_history,
         };
-        let none = Interaction {
-            force: S::zero(),
-            torque_i: S::angular_zero(),
-            torque_j: S::angular_zero(),
-        };
+        let nb = &mut self.state.neighbours;
         // Pairs: each writes only its own output and history.
-        let np = nb.pair_i.len();
-        self.pair_out.resize(np, none);
-        self.pair_touching.resize(np, false);
         (
             &mut self.pair_out,
             &mut self.pair_touching,
@@ -267,44 +268,9 @@ impl<S: Space> Dem<S> {
             .zip((&nb.pair_i, &nb.pair_j).into_par_iter())
             .with_min_len(CHUNK)
             .for_each(|((out, touching, shear), (&i, &j))| {
-                let (i, j) = (i as usize, j as usize);
-                let d = p.x[i] - p.x[j];
-                let dist2 = S::norm2(d);
-                let (ri, rj) = (p.radius[i], p.radius[j]);
-                let sum = ri + rj;
-                if dist2 >= sum * sum {
-                    // `out` is read only where `touching`.
-                    *touching = false;
-                    *shear = S::zero();
-                    return;
-                }
-                let dist = dist2.sqrt();
-                let overlap = sum - dist;
-                let (mi, mj) = (p.mass[i], p.mass[j]);
-                let touch = Touch {
-                    en: d * (1.0 / dist),
-                    overlap,
-                    arm_i: ri - 0.5 * overlap,
-                    arm_j: rj - 0.5 * overlap,
-                    reff: ri * rj / sum,
-                    meff: mi * mj / (mi + mj),
-                };
-                let motion = Motion {
-                    v_i: p.v[i],
-                    v_j: p.v[j],
-                    w_i: p.w[i],
-                    w_j: p.w[j],
-                };
-                let tangential =
-                    p.class[i] == Class::Macroscopic && p.class[j] == Class::Macroscopic;
-                let c = table.get(p.material[i], p.material[j]);
-                *out = contact::interact(&law, c, &touch, &motion, eval(tangential), shear);
-                *touching = true;
+                *touching = k.pair(i as usize, j as usize, h, out, shear);
             });
         // Walls: the same, particle against wall.
-        let nw = nb.wall_particle.len();
-        self.wall_out.resize(nw, none);
-        self.wall_touching.resize(nw, false);
         (
             &mut self.wall_out,
             &mut self.wall_touching,
@@ -314,38 +280,12 @@ impl<S: Space> Dem<S> {
             .zip((&nb.wall_particle, &nb.wall_index).into_par_iter())
             .with_min_len(CHUNK)
             .for_each(|((out, touching, shear), (&i, &w))| {
-                let i = i as usize;
-                let wall = &walls[w as usize];
-                let r = p.radius[i];
-                let Some(wt) = wall.touch(p.x[i], r) else {
-                    *touching = false;
-                    *shear = S::zero();
-                    return;
-                };
-                let overlap = r - wt.distance;
-                let touch = Touch {
-                    en: wt.en,
-                    overlap,
-                    arm_i: r - 0.5 * overlap,
-                    arm_j: 0.0,
-                    reff: r,
-                    meff: p.mass[i],
-                };
-                let motion = Motion {
-                    v_i: p.v[i],
-                    v_j: wall.velocity,
-                    w_i: p.w[i],
-                    w_j: S::angular_zero(),
-                };
-                let c = table.get(p.material[i], wall.material);
-                let tangential = p.class[i] == Class::Macroscopic;
-                *out = contact::interact(&law, c, &touch, &motion, eval(tangential), shear);
-                *touching = true;
+                *touching = k.wall(i as usize, w as usize, h, out, shear);
             });
         // Fluid forces at the current velocities (coupled runs).
         let gravity = self.gravity;
         if let Some(forcing) = &self.forcing {
-            let p = &mut st.particles;
+            let p = &mut self.state.particles;
             for i in 0..p.len() {
                 let (drag, buoyancy, beta) = forcing.forces(i, p.radius[i], p.v[i], gravity);
                 self.drag_now[i] = drag;
@@ -354,47 +294,87 @@ impl<S: Space> Dem<S> {
             }
         }
         // Sums per particle in a fixed order: own pairs, pairs as second, walls.
-        let (pair_out, pair_touching) = (&self.pair_out, &self.pair_touching);
-        let (wall_out, wall_touching) = (&self.wall_out, &self.wall_touching);
-        let nb = &st.neighbours;
-        let p = &mut st.particles;
-        let (mass, fluid) = (&p.mass, &p.fluid_force);
-        (&mut p.force, &mut p.torque, &mut st.contacts)
+        let p = &mut self.state.particles;
+        let sums = Sums {
+            pair_out: &self.pair_out,
+            pair_touching: &self.pair_touching,
+            wall_out: &self.wall_out,
+            wall_touching: &self.wall_touching,
+            nb: &self.state.neighbours,
+            mass: &p.mass,
+            fluid_force: &p.fluid_force,
+            gravity,
+        };
+        (&mut p.force, &mut p.torque, &mut self.state.contacts)
             .into_par_iter()
             .enumerate()
             .with_min_len(CHUNK)
             .for_each(|(i, (f, t, contacts))| {
-                let mut force = gravity * mass[i] + fluid[i];
-                let mut torque = S::angular_zero();
-                let mut count = 0;
-                for k in nb.pair_start[i] as usize..nb.pair_start[i + 1] as usize {
-                    if pair_touching[k] {
-                        force += pair_out[k].force;
-                        torque += pair_out[k].torque_i;
-                        count += 1;
-                    }
-                }
-                for &k in
-                    &nb.second_pairs[nb.second_start[i] as usize..nb.second_start[i + 1] as usize]
-                {
-                    let k = k as usize;
-                    if pair_touching[k] {
-                        force -= pair_out[k].force;
-                        torque += pair_out[k].torque_j;
-                        count += 1;
-                    }
-                }
-                for k in nb.wall_start[i] as usize..nb.wall_start[i + 1] as usize {
-                    if wall_touching[k] {
-                        force += wall_out[k].force;
-                        torque += wall_out[k].torque_i;
-                        count += 1;
-                    }
-                }
-                *f = force;
-                *t = torque;
-                *contacts = count;
+                (*f, *t, *contacts) = sums.of(i);
             });
+    }
+
+    /// Sizes the per-contact outputs to the current neighbour lists.
+    fn size_contact_outputs(&mut self) {
+        let none = Interaction {
+            force: S::zero(),
+            torque_i: S::angular_zero(),
+            torque_j: S::angular_zero(),
+        };
+        let nb = &self.state.neighbours;
+        self.pair_out.resize(nb.pair_i.len(), none);
+        self.pair_touching.resize(nb.pair_i.len(), false);
+        self.wall_out.resize(nb.wall_particle.len(), none);
+        self.wall_touching.resize(nb.wall_particle.len(), false);
+    }
+
+    /// Particle–particle contact `k` of pair (i, j) (used by the thread team).
+    fn pair_interaction(
+        &self,
+        i: usize,
+        j: usize,
+        h: f64,
+        out: &mut Interaction<S>,
+        shear: &mut S::Vector,
+    ) -> bool {
+        self.kernels(true).pair(i, j, h, out, shear)
+    }
+
+    /// Contact of particle i with wall w (used by the thread team).
+    fn wall_interaction(
+        &self,
+        i: usize,
+        w: usize,
+        h: f64,
+        out: &mut Interaction<S>,
+        shear: &mut S::Vector,
+    ) -> bool {
+        self.kernels(true).wall(i, w, h, out, shear)
+    }
+
+    /// Total force, torque and contact count of particle i (used by the thread team).
+    fn sum_forces(&self, i: usize) -> (S::Vector, S::Angular, u32) {
+        Sums {
+            pair_out: &self.pair_out,
+            pair_touching: &self.pair_touching,
+            wall_out: &self.wall_out,
+            wall_touching: &self.wall_touching,
+            nb: &self.state.neighbours,
+            mass: &self.state.particles.mass,
+            fluid_force: &self.state.particles.fluid_force,
+            gravity: self.gravity,
+        }
+        .of(i)
+    }
+
+    fn kernels(&self, update_history: bool) -> Kernels<'_, S> {
+        Kernels {
+            law: &self.law,
+            table: &self.table,
+            walls: &self.walls,
+            p: &self.state.particles,
+            update_history,
+        }
     }
 
     fn check_finite(&self) -> Result<(), DemError> {
@@ -415,5 +395,167 @@ impl<S: Space> Dem<S> {
     pub fn contact_count(&self) -> usize {
         self.pair_touching.iter().filter(|&&t| t).count()
             + self.wall_touching.iter().filter(|&&t| t).count()
+    }
+}
+
+/// The contact computations, shared by the serial path and the thread team.
+struct Kernels<'a, S: Space> {
+    law: &'a ContactLaw,
+    table: &'a PairTable,
+    walls: &'a [Wall<S>],
+    p: &'a Particles<S>,
+    update_history: bool,
+}
+
+impl<S: Space> Kernels<'_, S> {
+    fn eval(&self, h: f64, tangential: bool) -> Evaluation {
+        Evaluation {
+            dim: S::DIM,
+            dt: h,
+            tangential,
+            update_history: self.update_history,
+        }
+    }
+
+    /// Pair (i, j): writes the interaction if touching (and then returns true); resets the
+    /// history otherwise.
+    #[inline]
+    fn pair(
+        &self,
+        i: usize,
+        j: usize,
+        h: f64,
+        out: &mut Interaction<S>,
+        shear: &mut S::Vector,
+    ) -> bool {
+        let p = self.p;
+        let d = p.x[i] - p.x[j];
+        let dist2 = S::norm2(d);
+        let (ri, rj) = (p.radius[i], p.radius[j]);
+        let sum = ri + rj;
+        if dist2 >= sum * sum {
+            // `out` is read only where touching.
+            *shear = S::zero();
+            return false;
+        }
+        let dist = dist2.sqrt();
+        let overlap = sum - dist;
+        let (mi, mj) = (p.mass[i], p.mass[j]);
+        let touch = Touch {
+            en: d * (1.0 / dist),
+            overlap,
+            arm_i: ri - 0.5 * overlap,
+            arm_j: rj - 0.5 * overlap,
+            reff: ri * rj / sum,
+            meff: mi * mj / (mi + mj),
+        };
+        let motion = Motion {
+            v_i: p.v[i],
+            v_j: p.v[j],
+            w_i: p.w[i],
+            w_j: p.w[j],
+        };
+        let tangential = p.class[i] == Class::Macroscopic && p.class[j] == Class::Macroscopic;
+        let c = self.table.get(p.material[i], p.material[j]);
+        *out = contact::interact(
+            self.law,
+            c,
+            &touch,
+            &motion,
+            self.eval(h, tangential),
+            shear,
+        );
+        true
+    }
+
+    /// Particle i against wall w, likewise.
+    #[inline]
+    fn wall(
+        &self,
+        i: usize,
+        w: usize,
+        h: f64,
+        out: &mut Interaction<S>,
+        shear: &mut S::Vector,
+    ) -> bool {
+        let p = self.p;
+        let wall = &self.walls[w];
+        let r = p.radius[i];
+        let Some(wt) = wall.touch(p.x[i], r) else {
+            *shear = S::zero();
+            return false;
+        };
+        let overlap = r - wt.distance;
+        let touch = Touch {
+            en: wt.en,
+            overlap,
+            arm_i: r - 0.5 * overlap,
+            arm_j: 0.0,
+            reff: r,
+            meff: p.mass[i],
+        };
+        let motion = Motion {
+            v_i: p.v[i],
+            v_j: wall.velocity,
+            w_i: p.w[i],
+            w_j: S::angular_zero(),
+        };
+        let c = self.table.get(p.material[i], wall.material);
+        let tangential = p.class[i] == Class::Macroscopic;
+        *out = contact::interact(
+            self.law,
+            c,
+            &touch,
+            &motion,
+            self.eval(h, tangential),
+            shear,
+        );
+        true
+    }
+}
+
+/// The per-particle sums of contact forces, in a fixed order: own pairs, pairs as second,
+/// walls; plus weight and the fluid force.
+struct Sums<'a, S: Space> {
+    pair_out: &'a [Interaction<S>],
+    pair_touching: &'a [bool],
+    wall_out: &'a [Interaction<S>],
+    wall_touching: &'a [bool],
+    nb: &'a Neighbours<S>,
+    mass: &'a [f64],
+    fluid_force: &'a [S::Vector],
+    gravity: S::Vector,
+}
+
+impl<S: Space> Sums<'_, S> {
+    #[inline]
+    fn of(&self, i: usize) -> (S::Vector, S::Angular, u32) {
+        let nb = self.nb;
+        let mut force = self.gravity * self.mass[i] + self.fluid_force[i];
+        let mut torque = S::angular_zero();
+        let mut count = 0;
+        for k in nb.pair_start[i] as usize..nb.pair_start[i + 1] as usize {
+            if self.pair_touching[k] {
+                force += self.pair_out[k].force;
+                torque += self.pair_out[k].torque_i;
+                count += 1;
+            }
+        }
+        for &k in &nb.second_pairs[nb.second_start[i] as usize..nb.second_start[i + 1] as usize] {
+            let k = k as usize;
+            if self.pair_touching[k] {
+                force -= self.pair_out[k].force;
+                torque += self.pair_out[k].torque_j;
+                count += 1;
+            }
+        }
+        for k in nb.wall_start[i] as usize..nb.wall_start[i + 1] as usize {
+            if self.wall_touching[k] {
+                force += self.wall_out[k].force;
+                torque += self.wall_out[k].torque_i;
+                count += 1;
+            }
+        }
+        (force, torque, count)
     }
 }

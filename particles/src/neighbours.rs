@@ -66,15 +66,34 @@ impl<S: Space> Neighbours<S> {
     /// True if the lists may miss a contact: a particle moved, relative to the walls, more than
     /// half the skin since the last build.
     pub fn outdated(&self, particles: &Particles<S>, walls: &[Wall<S>]) -> bool {
-        if self.x_at_build.len() != particles.len() || self.walls_at_build.len() != walls.len() {
+        if self.x_at_build.len() != particles.len() {
             return true;
         }
-        let max2 = particles
-            .x
+        let max2 = self.max_displacement2(particles, 0..particles.len());
+        self.outdated_after(max2, walls)
+    }
+
+    /// The largest squared displacement since the build over particles `range`.
+    pub fn max_displacement2(
+        &self,
+        particles: &Particles<S>,
+        range: std::ops::Range<usize>,
+    ) -> f64 {
+        if self.x_at_build.len() != particles.len() {
+            return f64::INFINITY;
+        }
+        particles.x[range.clone()]
             .iter()
-            .zip(&self.x_at_build)
+            .zip(&self.x_at_build[range])
             .map(|(&x, &x0)| S::norm2(x - x0))
-            .fold(0.0, f64::max);
+            .fold(0.0, f64::max)
+    }
+
+    /// [`Neighbours::outdated`] given the largest squared particle displacement.
+    pub fn outdated_after(&self, max2: f64, walls: &[Wall<S>]) -> bool {
+        if self.walls_at_build.len() != walls.len() || !max2.is_finite() {
+            return true;
+        }
         let wall = walls
             .iter()
             .zip(&self.walls_at_build)

@@ -251,3 +251,50 @@ normal = [0.0, 0.0, 1.0]
     assert_eq!(dem.particles().x, first);
     assert_eq!(dem.state.neighbours.pair_shear, first_shear);
 }
+
+/// The thread team (2 threads, a bed of 400 spheres falling onto a plane) gives the same
+/// positions, velocities and contact histories bit for bit as one thread.
+#[test]
+fn two_threads_give_the_one_thread_result_bit_for_bit() {
+    let text = format!(
+        r#"
+contact = {{ model = "hertz" }}
+dt = 1e-5
+{GLASS}
+[[lattice]]
+first = [0.0025, 0.0025, 0.003]
+spacing = 0.0046
+counts = [10, 10, 4]
+radius = 0.002
+jitter = [0.0002, 0.0002, 0.0]
+seed = 9
+[[walls]]
+kind = "plane"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+"#
+    );
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut dem: Dem<Space3> = config(&text).build(&[0.0, 0.0, -9.81]).unwrap();
+            for k in 1..=30 {
+                dem.advance_to(k as f64 * 1e-3).unwrap();
+            }
+            (
+                dem.particles().x.clone(),
+                dem.particles().v.clone(),
+                dem.state.neighbours.pair_shear.clone(),
+            )
+        })
+    };
+    let (one, two) = (run(1), run(2));
+    assert!(
+        one.2.iter().any(|s| s.norm() > 0.0),
+        "contacts are exercised"
+    );
+    assert_eq!(one, two);
+}
