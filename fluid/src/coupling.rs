@@ -473,3 +473,75 @@ impl Coupling for NoCoupling {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nodes::NodeKind;
+
+    /// A 4 × 4 lattice of fluid nodes triangulated into 18 triangles, 3 m × 3 m.
+    fn square() -> (Nodes, Mesh) {
+        let mut nodes = Nodes::default();
+        for j in 0..4 {
+            for i in 0..4 {
+                nodes.push(
+                    Vec2::new(i as f64, j as f64),
+                    Vec2::zeros(),
+                    0.0,
+                    NodeKind::Fluid,
+                );
+            }
+        }
+        let mut elements = Vec::new();
+        for j in 0..3u32 {
+            for i in 0..3u32 {
+                let a = j * 4 + i;
+                elements.push([a, a + 1, a + 5]);
+                elements.push([a, a + 5, a + 4]);
+            }
+        }
+        let mesh = Mesh::from_elements(&nodes, elements);
+        (nodes, mesh)
+    }
+
+    /// Eq. 2 and Eq. 18 as distributed here conserve what they distribute: the solid volume
+    /// Σ (1 − n_f) V_j is the particles' volume and Σ f^pf V_j is minus their drag, also when
+    /// particles crowd into one node and spill over to its neighbours.
+    #[test]
+    fn particle_volume_and_drag_are_conserved_by_the_distribution() {
+        let (mut nodes, mesh) = square();
+        let locator = Locator::new(&nodes, &mesh);
+        let mut volumes = Vec::new();
+        node_volumes(&nodes, &mesh, &mut volumes);
+        assert!((volumes.iter().sum::<f64>() - 9.0).abs() < 1e-12);
+        // 40 particles crowded near (1.1, 1.2), each 0.02 m² with a drag of (0.3, −0.1) N.
+        let particles: Vec<ParticleSample> = (0..40)
+            .map(|k| ParticleSample {
+                x: Vec2::new(1.1 + 0.01 * (k % 5) as f64, 1.2 + 0.01 * (k / 5) as f64),
+                volume: 0.02,
+                drag: Vec2::new(0.3, -0.1),
+                beta: 1.0,
+            })
+            .collect();
+        let mut hints = vec![u32::MAX; particles.len()];
+        let d = particles_to_nodes(
+            &mut nodes, &mesh, &locator, &particles, &volumes, &mut hints, 0.2,
+        )
+        .unwrap();
+        assert_eq!(
+            d,
+            Distribution {
+                outside: 0,
+                limited: 0
+            }
+        );
+        let solid: f64 = (0..nodes.len())
+            .map(|j| (1.0 - nodes.n_f[j]) * volumes[j])
+            .sum();
+        let force: Vec2 = (0..nodes.len()).map(|j| nodes.f_pf[j] * volumes[j]).sum();
+        // 0.8 m² of particles: more than the 0.8 × V of the node they crowd into, so some spilt.
+        assert!((solid - 0.8).abs() < 1e-12, "{solid}");
+        assert!((force - Vec2::new(-12.0, 4.0)).norm() < 1e-12, "{force}");
+        assert!(nodes.n_f.iter().all(|&n| n >= 0.2 - 1e-12));
+    }
+}
