@@ -255,20 +255,12 @@ fn run_inner(
     };
     if let (Some(l), Some(cfg)) = (&link, &scene.particles) {
         for (p, v) in cfg.probes.iter().zip(&l.last_ack[1..]) {
-            summary.probes.insert(
-                p.name(),
-                serde_json::Number::from_f64(*v)
-                    .map_or(serde_json::Value::Null, serde_json::Value::Number),
-            );
+            summary.set_probe(p.name(), *v);
         }
     }
     for p in &scene.probes {
         let v = p.evaluate(&solver.nodes, &solver.mesh);
-        summary.probes.insert(
-            p.name().to_string(),
-            serde_json::Number::from_f64(v)
-                .map_or(serde_json::Value::Null, serde_json::Value::Number),
-        );
+        summary.set_probe(p.name().to_string(), v);
     }
     summary.wall_seconds = started.elapsed().as_secs_f64();
     summary.microseconds_per_step_per_node = if node_steps > 0.0 {

@@ -244,6 +244,13 @@ pub struct SolverStats {
 }
 
 impl Summary {
+    /// Records a probe's final value (NaN, e.g. a pressure where there is no fluid, as null).
+    pub fn set_probe(&mut self, name: String, value: f64) {
+        let v = serde_json::Number::from_f64(value)
+            .map_or(serde_json::Value::Null, serde_json::Value::Number);
+        self.probes.insert(name, v);
+    }
+
     /// The summary of a run that stopped before its first step.
     pub fn failed(scene: &str, run_id: &str, error: String) -> Summary {
         Summary {

@@ -154,11 +154,7 @@ fn run_in<S: Space>(
     });
     for p in &cfg.probes {
         let v = p.evaluate(&dem);
-        summary.probes.insert(
-            p.name(),
-            serde_json::Number::from_f64(v)
-                .map_or(serde_json::Value::Null, serde_json::Value::Number),
-        );
+        summary.set_probe(p.name(), v);
     }
     summary.wall_seconds = started.elapsed().as_secs_f64();
     match &result {

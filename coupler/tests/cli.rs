@@ -1,18 +1,13 @@
 //! The coupler binary as a user meets it: bad scenes are refused before any output exists, a
 //! run writes the output contract, and the same scene gives the same series bit for bit.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn coupler() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_coupler"))
-}
+use common::{assert_whole_rows, coupler, kill_worker_after};
+use std::path::{Path, PathBuf};
 
 fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("coupler-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::temp_dir("test", name)
 }
 
 const TANK: &str = r#"
@@ -39,20 +34,7 @@ point = [0.5, 0.0]
 
 /// Runs `coupler run` on scene text; returns (success, stderr, output dir).
 fn run_scene(dir: &Path, text: &str) -> (bool, String, PathBuf) {
-    let scene = dir.join("scene.toml");
-    std::fs::write(&scene, text).unwrap();
-    let out = dir.join("out");
-    let o = coupler()
-        .args(["run", "--quiet", "--out"])
-        .arg(&out)
-        .arg(&scene)
-        .output()
-        .unwrap();
-    (
-        o.status.success(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-        out,
-    )
+    common::run_scene(dir, text, &[])
 }
 
 #[test]
@@ -167,63 +149,14 @@ fn a_run_writes_the_output_contract_and_is_reproducible() {
 #[test]
 fn killing_the_fluid_process_is_reported_and_leaves_readable_output() {
     let dir = temp_dir("kill");
-    let scene = dir.join("scene.toml");
-    std::fs::write(&scene, TANK.replace("end = 0.2", "end = 1000.0")).unwrap();
-    let out = dir.join("out");
-    let mut run = coupler()
-        .args(["run", "--quiet", "--out"])
-        .arg(&out)
-        .arg(&scene)
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    // Wait for the worker to write rows, then kill it.
-    let series = out.join("series.csv");
-    let start = std::time::Instant::now();
-    while std::fs::read_to_string(&series)
-        .map(|s| s.lines().count())
-        .unwrap_or(0)
-        < 3
-    {
-        assert!(start.elapsed().as_secs() < 30, "the worker wrote nothing");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    let needle = out.to_string_lossy().into_owned();
-    let worker = std::fs::read_dir("/proc")
-        .unwrap()
-        .filter_map(|e| e.ok())
-        .filter_map(|e| e.file_name().to_str().and_then(|s| s.parse::<u32>().ok()))
-        .find(|pid| {
-            std::fs::read(format!("/proc/{pid}/cmdline"))
-                .map(|c| {
-                    let c = String::from_utf8_lossy(&c).replace('\0', " ");
-                    c.contains(" worker fluid ") && c.contains(&needle)
-                })
-                .unwrap_or(false)
-        })
-        .expect("the fluid worker process");
-    let killed = std::time::Instant::now();
-    assert!(Command::new("kill")
-        .args(["-9", &worker.to_string()])
-        .status()
-        .unwrap()
-        .success());
-    let status = run.wait().unwrap();
-    let waited = killed.elapsed();
-    let mut err = String::new();
-    std::io::Read::read_to_string(run.stderr.as_mut().unwrap(), &mut err).unwrap();
-    assert!(!status.success());
-    assert!(waited.as_secs_f64() < 2.0, "reported after {waited:?}");
-    assert!(err.contains("fluid process failed"), "{err}");
-    // What was written so far stays readable: a header and whole rows.
-    let text = std::fs::read_to_string(&series).unwrap();
-    let mut lines = text.lines();
-    let columns = lines.next().unwrap().split(',').count();
-    let rows: Vec<&str> = lines.collect();
-    assert!(rows.len() >= 2);
+    let k = kill_worker_after(&dir, &TANK.replace("end = 0.2", "end = 1000.0"), "fluid", 3);
+    assert!(!k.success);
     assert!(
-        rows.iter()
-            .all(|r| r.split(',').count() == columns
-                && r.split(',').all(|v| v.parse::<f64>().is_ok()))
+        k.waited.as_secs_f64() < 2.0,
+        "reported after {:?}",
+        k.waited
     );
+    assert!(k.stderr.contains("fluid process failed"), "{}", k.stderr);
+    // What was written so far stays readable: a header and whole rows.
+    assert_whole_rows(&k.out, 2);
 }

@@ -2,18 +2,13 @@
 //! correlation, two processes over shared memory against one process over channels (bit for
 //! bit), and killing either process mid-run.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn coupler() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_coupler"))
-}
+use common::{assert_whole_rows, kill_worker_after, run_scene as run};
+use std::path::{Path, PathBuf};
 
 fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("coupler-coupled-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::temp_dir("coupled", name)
 }
 
 fn settling_disc(end: f64) -> String {
@@ -33,24 +28,6 @@ fn correlation_terminal_velocity() -> f64 {
         u = ((rho_p - rho_f) * g * std::f64::consts::PI * r / (rho_f * cd)).sqrt();
     }
     u
-}
-
-fn run(dir: &Path, text: &str, extra: &[&str]) -> (bool, String, PathBuf) {
-    let scene = dir.join("scene.toml");
-    std::fs::write(&scene, text).unwrap();
-    let out = dir.join(format!("out{}", extra.join("")));
-    let o = coupler()
-        .args(["run", "--quiet", "--out"])
-        .arg(&out)
-        .args(extra)
-        .arg(&scene)
-        .output()
-        .unwrap();
-    (
-        o.status.success(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-        out,
-    )
 }
 
 fn column(series: &str, name: &str) -> Vec<(f64, f64)> {
@@ -101,64 +78,23 @@ fn settling_disc_reaches_the_correlation_terminal_velocity_over_either_transport
 /// Kills the `role` worker of a long coupled run after it has written a few rows.
 fn kill_worker(role: &str) {
     let dir = temp_dir(&format!("kill-{role}"));
-    let scene = dir.join("scene.toml");
-    std::fs::write(&scene, settling_disc(100.0)).unwrap();
-    let out = dir.join("out");
-    let mut run = coupler()
-        .args(["run", "--quiet", "--out"])
-        .arg(&out)
-        .arg(&scene)
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let series = out.join("series.csv");
-    let start = std::time::Instant::now();
-    while std::fs::read_to_string(&series)
-        .map(|s| s.lines().count())
-        .unwrap_or(0)
-        < 5
-    {
-        assert!(start.elapsed().as_secs() < 60, "the run wrote nothing");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    let needle = out.to_string_lossy().into_owned();
-    let worker = std::fs::read_dir("/proc")
-        .unwrap()
-        .filter_map(|e| e.ok())
-        .filter_map(|e| e.file_name().to_str().and_then(|s| s.parse::<u32>().ok()))
-        .find(|pid| {
-            std::fs::read(format!("/proc/{pid}/cmdline"))
-                .map(|c| {
-                    let c = String::from_utf8_lossy(&c).replace('\0', " ");
-                    c.contains(&format!(" worker {role} ")) && c.contains(&needle)
-                })
-                .unwrap_or(false)
-        })
-        .expect("the worker process");
-    let killed = std::time::Instant::now();
-    assert!(Command::new("kill")
-        .args(["-9", &worker.to_string()])
-        .status()
-        .unwrap()
-        .success());
-    let status = run.wait().unwrap();
-    let waited = killed.elapsed();
-    let mut err = String::new();
-    std::io::Read::read_to_string(run.stderr.as_mut().unwrap(), &mut err).unwrap();
-    assert!(!status.success());
-    assert!(waited.as_secs_f64() < 2.0, "reported after {waited:?}");
-    assert!(err.contains(&format!("the {role} process failed")), "{err}");
-    // Whole rows only, and a summary that says the run failed.
-    let text = std::fs::read_to_string(&series).unwrap();
-    let mut lines = text.lines();
-    let columns = lines.next().unwrap().split(',').count();
+    let k = kill_worker_after(&dir, &settling_disc(100.0), role, 5);
+    assert!(!k.success);
     assert!(
-        lines
-            .all(|r| r.split(',').count() == columns
-                && r.split(',').all(|v| v.parse::<f64>().is_ok()))
+        k.waited.as_secs_f64() < 2.0,
+        "reported after {:?}",
+        k.waited
     );
+    assert!(
+        k.stderr.contains(&format!("the {role} process failed")),
+        "{}",
+        k.stderr
+    );
+    // Whole rows only, and a summary that says the run failed.
+    assert_whole_rows(&k.out, 1);
     let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(k.out.join("summary.json")).unwrap())
+            .unwrap();
     assert_eq!(summary["status"], "failed");
     // No iceoryx2 node of the run is left dead with its shared memory.
     assert_eq!(coupler::exchange::shm::dead_nodes(), 0);

@@ -1,14 +1,12 @@
 //! Particle-only scenes through the coupler: bad input is refused before any output exists,
 //! and a run gives the same series.csv bit for bit, whatever the thread count.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("coupler-dem-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::temp_dir("dem", name)
 }
 
 /// A small settling bed: 5 × 5 × 3 spheres in a 25 mm box.
@@ -67,20 +65,7 @@ quantity = "vz"
 "#;
 
 fn run(dir: &Path, text: &str, threads: usize) -> (bool, String, PathBuf) {
-    let scene = dir.join("scene.toml");
-    std::fs::write(&scene, text).unwrap();
-    let out = dir.join(format!("out{threads}"));
-    let o = Command::new(env!("CARGO_BIN_EXE_coupler"))
-        .args(["run", "--quiet", "--threads", &threads.to_string(), "--out"])
-        .arg(&out)
-        .arg(&scene)
-        .output()
-        .unwrap();
-    (
-        o.status.success(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-        out,
-    )
+    common::run_scene(dir, text, &["--threads", &threads.to_string()])
 }
 
 #[test]
