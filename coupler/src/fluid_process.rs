@@ -268,13 +268,7 @@ fn run_inner(
     } else {
         0.0
     };
-    match &result {
-        Ok(()) => summary.status = "completed".into(),
-        Err(e) => {
-            summary.status = "failed".into();
-            summary.error = Some(format!("{e:#}"));
-        }
-    }
+    summary.set_outcome(&result);
     output::write_summary(out, &summary)?;
     *summary_written = true;
     result?;

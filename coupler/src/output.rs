@@ -251,6 +251,17 @@ impl Summary {
         self.probes.insert(name, v);
     }
 
+    /// Sets the status from how the run ended: `"completed"`, or `"failed"` with the error.
+    pub fn set_outcome(&mut self, result: &anyhow::Result<()>) {
+        match result {
+            Ok(()) => self.status = "completed".into(),
+            Err(e) => {
+                self.status = "failed".into();
+                self.error = Some(format!("{e:#}"));
+            }
+        }
+    }
+
     /// The summary of a run that stopped before its first step.
     pub fn failed(scene: &str, run_id: &str, error: String) -> Summary {
         Summary {

@@ -157,13 +157,7 @@ fn run_in<S: Space>(
         summary.set_probe(p.name(), v);
     }
     summary.wall_seconds = started.elapsed().as_secs_f64();
-    match &result {
-        Ok(()) => summary.status = "completed".into(),
-        Err(e) => {
-            summary.status = "failed".into();
-            summary.error = Some(format!("{e:#}"));
-        }
-    }
+    summary.set_outcome(&result);
     output::write_summary(out, &summary)?;
     result?;
     writeln!(stdout.lock(), "done")?;
