@@ -462,7 +462,9 @@ impl FluidSolver {
         let params = self.cfg.solver;
         let dofs = DofMap::new(&self.nodes, &self.mesh);
         let geo = StepGeometry::new(&self.scratch.x_old, &self.mesh, &mat, dt);
-        let factors = self.iteration_matrices(&dofs, &geo, dt)?;
+        let mut factors = self.iteration_matrices(&dofs, &geo, dt)?;
+        // The drag tangent the matrix was built with (see `Nodes::drag_tangent`).
+        let mut tangent_used: f64 = self.nodes.drag_tangent.iter().sum();
 
         // Initialize: ⁿ⁺¹(x, v, p)¹ = ⁿ(x, v, p); walls move with their prescribed velocity.
         let n = self.nodes.len();
@@ -491,6 +493,17 @@ impl FluidSolver {
             k += 1;
             self.scratch.v_prev.clone_from(&self.nodes.v);
             self.scratch.p_prev.clone_from(&self.nodes.p);
+            // With particles, the drag tangent of the matrix is that of the previous step. When
+            // the particles' drag has changed a lot since (a cloud entering the water) the
+            // iteration converges slowly; after a few iterations, refactor once with the
+            // current tangent. The converged step does not depend on it.
+            let tangent_now: f64 = self.nodes.drag_tangent.iter().sum();
+            if k == TANGENT_REFRESH_ITERATION
+                && (tangent_now - tangent_used).abs() > 0.1 * tangent_used.max(tangent_now)
+            {
+                factors = self.iteration_matrices(&dofs, &geo, dt)?;
+                tangent_used = tangent_now;
+            }
 
             // Steps 1–3: velocities and pressures.
             match &factors {
@@ -852,6 +865,10 @@ impl FluidSolver {
         self.nodes.n_f_old.clone_from(&self.nodes.n_f);
     }
 }
+
+/// The Newton iteration at which a coupled step whose drag tangent has changed by more than 10%
+/// since the matrix was built refactors it.
+const TANGENT_REFRESH_ITERATION: usize = 3;
 
 /// Unit vector against gravity, if there is gravity.
 fn up(gravity: Vec2) -> Option<Vec2> {
