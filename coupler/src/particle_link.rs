@@ -11,6 +11,9 @@ use fluid::nodes::{Nodes, Vec2};
 use fluid::FluidError;
 use std::time::{Duration, Instant};
 
+/// Iterations before Aitken relaxation starts (plain updates converge the easy steps faster).
+const AITKEN_FROM: usize = 1;
+
 /// What the particle process reports at the end of a run.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct ParticleSide {
@@ -239,7 +242,7 @@ fn read_state(
 
 impl ParticleLink<'_> {
     /// Aitken-relaxed update of the exchanged fields (Irons & Tuck; Küttler & Wall 2008 for
-    /// partitioned coupling): x^k = x^{k−1} + ω_k (x̃^k − x^{k−1}), with ω_1 = 1 and
+    /// partitioned coupling): x^k = x^{k−1} + ω_k (x̃^k − x^{k−1}), with ω_k = 1 for the first [`AITKEN_FROM`] iterations and
     /// ω_k = −ω_{k−1} r^{k−1}·(r^k − r^{k−1}) / |r^k − r^{k−1}|², held in [0.1, 1]. Without it the
     /// fluid–particle iteration can swing from one iterate to the next where particles enter the
     /// water densely. Only the iteration changes: a converged step has x̃ = x.
@@ -251,7 +254,7 @@ impl ParticleLink<'_> {
             let df = (nodes.f_pf[j] - self.f_pf_before[j]) / self.force_scale;
             r.extend_from_slice(&[df.x, df.y, nodes.n_f[j] - self.n_f_before[j]]);
         }
-        let omega = if k == 1 || self.residual.len() != r.len() {
+        let omega = if k <= AITKEN_FROM || self.residual.len() != r.len() {
             1.0
         } else {
             let (mut num, mut den) = (0.0, 0.0);
