@@ -120,6 +120,12 @@ pub fn serve<S: Space>(
                         h.records, h.fields
                     )));
                 }
+                if (h.time - committed.t).abs() > 1e-9 * h.time.abs().max(1.0) {
+                    bail!(ExchangeError::Protocol(format!(
+                        "Fields for a step from t = {} s, but the particles are committed at t = {} s",
+                        h.time, committed.t
+                    )));
+                }
                 // Rolling back to tⁿ is DEM work, counted with the sub-steps. (The fields were
                 // read into the forcing on receipt; `restore` leaves the forcing alone.)
                 let t0 = std::time::Instant::now();

@@ -173,7 +173,10 @@ impl<'a> ParticleLink<'a> {
             let (x, v, samples) = (&mut self.x, &mut self.v, &mut self.samples);
             self.link
                 .receive_with(self.timeout, &mut |h, data| {
-                    if h.kind() == Some(Kind::State) && h.records as usize == n {
+                    if h.kind() == Some(Kind::State)
+                        && h.records as usize == n
+                        && h.fields as usize == sf
+                    {
                         read_state(data, sf, x, v, samples);
                     }
                 })
@@ -338,8 +341,9 @@ impl Coupling for ParticleLink<'_> {
         )?;
         self.outside = d.outside;
         self.limited += d.limited;
-        self.relax(it.k, nodes);
-        // Change of the exchanged fields over this iteration (Step 8 with the coupling):
+        // Change of the exchanged fields over this iteration, measured before relaxation (the
+        // raw fixed-point residual: relaxation must not make a step look converged) (Step 8
+        // with the coupling):
         // f^pf relative to its size, with a floor of 1% of the fluid's weight per volume
         // ρ_f |g| (a particle-free region has no f^pf to be relative to), and n_f absolutely.
         let (mut df2, mut f2, mut dn2, mut count) = (0.0, 0.0, 0.0, 0usize);
@@ -354,6 +358,7 @@ impl Coupling for ParticleLink<'_> {
         let c = count.max(1) as f64;
         let change =
             ((df2 / c).sqrt() / (f2 / c).sqrt().max(self.force_scale)).max((dn2 / c).sqrt());
+        self.relax(it.k, nodes);
         self.seconds += t1.elapsed().as_secs_f64();
         self.local_seconds += t1.elapsed().as_secs_f64();
         Ok(change)

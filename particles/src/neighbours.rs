@@ -103,7 +103,16 @@ impl<S: Space> Neighbours<S> {
     }
 
     /// Rebuilds the lists for the current positions, keeping the histories of pairs that stay.
+    /// With a non-finite position (a diverged run) the lists are left as they are: the solver
+    /// reports the divergence at the end of its step.
     pub fn build(&mut self, particles: &Particles<S>, walls: &[Wall<S>]) {
+        if particles
+            .x
+            .iter()
+            .any(|x| (0..S::DIM).any(|k| !x[k].is_finite()))
+        {
+            return;
+        }
         let n = particles.len();
         let (pair_i, pair_j, pair_start) = candidate_pairs(particles, self.skin);
         // Carry the shear histories over (both lists sorted by (i, j)).

@@ -20,13 +20,17 @@ use crate::particles::Class;
 use crate::space::Space;
 use std::cell::UnsafeCell;
 use std::ops::Range;
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 
 /// A barrier whose waiters spin (yielding after a while), for phases of microseconds.
 struct SpinBarrier {
     n: usize,
     count: AtomicUsize,
     generation: AtomicUsize,
+    /// Set when a thread of the team panicked: the others leave the barrier and panic too,
+    /// instead of spinning forever.
+    poisoned: AtomicBool,
 }
 
 impl SpinBarrier {
@@ -35,6 +39,7 @@ impl SpinBarrier {
             n,
             count: AtomicUsize::new(0),
             generation: AtomicUsize::new(0),
+            poisoned: AtomicBool::new(false),
         }
     }
 
@@ -47,6 +52,9 @@ impl SpinBarrier {
         }
         let mut spins = 0u32;
         while self.generation.load(Ordering::Acquire) == generation {
+            if self.poisoned.load(Ordering::Relaxed) {
+                panic!("another thread of the DEM team panicked");
+            }
             if spins < 1 << 16 {
                 std::hint::spin_loop();
                 spins += 1;
@@ -292,12 +300,20 @@ impl<S: Space> Dem<S> {
                 barrier.wait();
             }
         };
-        let run = &run;
+        // A panic on one thread poisons the barrier, so the others stop too; the first panic
+        // is then raised here.
+        let guarded = |tid: usize| {
+            if let Err(e) = catch_unwind(AssertUnwindSafe(|| run(tid))) {
+                barrier.poisoned.store(true, Ordering::Relaxed);
+                resume_unwind(e);
+            }
+        };
+        let guarded = &guarded;
         std::thread::scope(|scope| {
             for tid in 1..threads {
-                scope.spawn(move || run(tid));
+                scope.spawn(move || guarded(tid));
             }
-            run(0);
+            guarded(0);
         });
     }
 }
