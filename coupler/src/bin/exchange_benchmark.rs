@@ -1,6 +1,6 @@
 //! Round-trip latency of one fluid–particle exchange over iceoryx2 shared memory, between two
 //! processes, for 1e2, 1e4 and 1e6 particles: the fluid end sends a `Fields` message (6 values
-//! per particle in 2D), the particle end answers with a `State` message (7 values per particle)
+//! per particle in 2D), the particle end answers with a `State` message (8 values per particle, as the coupling's State)
 //! without computing anything. Prints median and 90th percentile in µs.
 //!
 //! `cargo run --release -p coupler --bin exchange_benchmark [-- --rounds 200]`
@@ -24,8 +24,8 @@ fn echo(run_id: &str) -> Result<(), Box<dyn std::error::Error>> {
             }
             _ => {
                 let n = h.records as usize;
-                reply.resize(n * 7, 0.5);
-                end.send(Header::new(Kind::State, n, 7), &reply)?;
+                reply.resize(n * 8, 0.5);
+                end.send(Header::new(Kind::State, n, 8), &reply)?;
             }
         }
     }
@@ -80,12 +80,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         // Baseline: writing and reading the same bytes once each in this process.
         let t0 = Instant::now();
         let mut copy = data.clone();
-        let mut back = vec![0.5; n * 7];
+        let mut back = vec![0.5; n * 8];
         copy[0] += back[1];
         back[0] += copy[1];
         let memcpy = t0.elapsed().as_secs_f64() * 1e6;
         std::hint::black_box((&copy, &back));
-        let bytes = n * 13 * 8;
+        let bytes = n * 14 * 8;
         println!(
             "| {n} | {:.2} MB | {:.1} | {:.1} | {memcpy:.1} |",
             bytes as f64 / 1e6,
