@@ -71,9 +71,7 @@ fn run_inner(
     let mut solver = FluidSolver::new(cfg, &scene.walls, scene.gravity_2d())?;
     let particle_probes = scene.particles.as_ref().map_or(0, |p| p.probes.len());
     // Scale of f^pf for the convergence test: 1% of the fluid's weight per unit volume.
-    let force_scale = 0.01
-        * scene.fluid.as_ref().map_or(1000.0, |f| f.density)
-        * solver.gravity.norm().max(1e-12);
+    let force_scale = 0.01 * solver.material.density * solver.gravity.norm().max(1e-12);
     let mut link = match link {
         Some(t) => Some(
             ParticleLink::begin(t, timeout, force_scale, particle_probes)

@@ -63,6 +63,7 @@ pub struct ParticleLink<'a> {
     f_pf_before: Vec<Vec2>,
     n_f_before: Vec<f64>,
     residual: Vec<f64>,
+    residual_scratch: Vec<f64>,
     omega: f64,
 }
 
@@ -115,6 +116,7 @@ impl<'a> ParticleLink<'a> {
             f_pf_before: Vec::new(),
             n_f_before: Vec::new(),
             residual: Vec::new(),
+            residual_scratch: Vec::new(),
             omega: 0.5,
         };
         me.read_state();
@@ -252,7 +254,9 @@ impl ParticleLink<'_> {
     fn relax(&mut self, k: usize, nodes: &mut Nodes) {
         let n = nodes.len();
         // r = x̃ − x^{k−1} over (f^pf scaled by the force scale, n_f).
-        let mut r = Vec::with_capacity(3 * n);
+        // The residual of this iteration goes into the buffer of the one before last.
+        let mut r = std::mem::take(&mut self.residual_scratch);
+        r.clear();
         for j in 0..n {
             let df = (nodes.f_pf[j] - self.f_pf_before[j]) / self.force_scale;
             r.extend_from_slice(&[df.x, df.y, nodes.n_f[j] - self.n_f_before[j]]);
@@ -276,7 +280,7 @@ impl ParticleLink<'_> {
             nodes.n_f[j] = self.n_f_before[j] + (nodes.n_f[j] - self.n_f_before[j]) * omega;
         }
         self.omega = omega;
-        self.residual = r;
+        self.residual_scratch = std::mem::replace(&mut self.residual, r);
     }
 }
 

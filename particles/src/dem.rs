@@ -328,32 +328,8 @@ impl<S: Space> Dem<S> {
         self.wall_touching.resize(nb.wall_particle.len(), false);
     }
 
-    /// Particle–particle contact `k` of pair (i, j) (used by the thread team).
-    fn pair_interaction(
-        &self,
-        i: usize,
-        j: usize,
-        h: f64,
-        out: &mut Interaction<S>,
-        shear: &mut S::Vector,
-    ) -> bool {
-        self.kernels(true).pair(i, j, h, out, shear)
-    }
-
-    /// Contact of particle i with wall w (used by the thread team).
-    fn wall_interaction(
-        &self,
-        i: usize,
-        w: usize,
-        h: f64,
-        out: &mut Interaction<S>,
-        shear: &mut S::Vector,
-    ) -> bool {
-        self.kernels(true).wall(i, w, h, out, shear)
-    }
-
-    /// Total force, torque and contact count of particle i (used by the thread team).
-    fn sum_forces(&self, i: usize) -> (S::Vector, S::Angular, u32) {
+    /// The per-particle sums over the current contact outputs (used by the thread team).
+    fn sums(&self) -> Sums<'_, S> {
         Sums {
             pair_out: &self.pair_out,
             pair_touching: &self.pair_touching,
@@ -364,7 +340,6 @@ impl<S: Space> Dem<S> {
             fluid_force: &self.state.particles.fluid_force,
             gravity: self.gravity,
         }
-        .of(i)
     }
 
     fn kernels(&self, update_history: bool) -> Kernels<'_, S> {

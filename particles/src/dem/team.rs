@@ -237,9 +237,10 @@ impl<S: Space> Dem<S> {
                 {
                     let (dem, v) = (team.read(), team.views());
                     let nb = &dem.state.neighbours;
+                    let kernels = dem.kernels(true);
                     for k in part(nb.pair_i.len(), threads, tid) {
                         unsafe {
-                            *v.pair_touching.at(k) = dem.pair_interaction(
+                            *v.pair_touching.at(k) = kernels.pair(
                                 nb.pair_i[k] as usize,
                                 nb.pair_j[k] as usize,
                                 h,
@@ -250,7 +251,7 @@ impl<S: Space> Dem<S> {
                     }
                     for k in part(nb.wall_particle.len(), threads, tid) {
                         unsafe {
-                            *v.wall_touching.at(k) = dem.wall_interaction(
+                            *v.wall_touching.at(k) = kernels.wall(
                                 nb.wall_particle[k] as usize,
                                 nb.wall_index[k] as usize,
                                 h,
@@ -277,8 +278,9 @@ impl<S: Space> Dem<S> {
                 {
                     let (dem, v) = (team.read(), team.views());
                     let p = &dem.state.particles;
+                    let sums = dem.sums();
                     for i in part(p.id.len(), threads, tid) {
-                        let (force, torque, count) = dem.sum_forces(i);
+                        let (force, torque, count) = sums.of(i);
                         unsafe {
                             *v.force.at(i) = force;
                             *v.torque.at(i) = torque;
