@@ -11,7 +11,9 @@
 //!
 //! `State` records, per particle: x (D values), v (D), volume, mean drag over the step (D),
 //! mean drag coefficient |F_d|/|slip|.
-//! `Fields` records: fluid velocity (D), ∇p (D), n_f, submerged fraction (0 outside the fluid).
+//! `Fields` records: fluid velocity (D), ∇p (D), n_f, then the free surface near the particle as
+//! a half-plane: outward normal (D) and offset (a point x lies `offset − normal·x` below the
+//! surface; normal 0 and offset +∞ in the fluid, −∞ out of its reach).
 
 use crate::exchange::protocol::FLAG_FRAME;
 use crate::exchange::{ExchangeError, Header, Kind, Transport};
@@ -29,7 +31,7 @@ pub fn state_fields(dim: usize) -> usize {
 
 /// Values per particle in a `Fields` message.
 pub fn fields_fields(dim: usize) -> usize {
-    2 * dim + 2
+    3 * dim + 2
 }
 
 fn state_payload<S: Space>(dem: &Dem<S>, out: &mut Vec<f64>) {
@@ -103,7 +105,10 @@ pub fn serve<S: Space>(
                         forcing.seen.grad_p[i][k] = r[d + k];
                     }
                     forcing.seen.fraction[i] = r[2 * d];
-                    forcing.seen.submerged[i] = r[2 * d + 1];
+                    for k in 0..d {
+                        forcing.seen.surface_normal[i][k] = r[2 * d + 1 + k];
+                    }
+                    forcing.seen.surface_offset[i] = r[3 * d + 1];
                 }
             }
         })?;

@@ -65,6 +65,7 @@ pub struct ParticleLink<'a> {
     residual: Vec<f64>,
     residual_scratch: Vec<f64>,
     omega: f64,
+    grad_p: Vec<Vec2>,
 }
 
 fn coupling_error(e: impl std::fmt::Display) -> FluidError {
@@ -118,6 +119,7 @@ impl<'a> ParticleLink<'a> {
             residual: Vec::new(),
             residual_scratch: Vec::new(),
             omega: 0.5,
+            grad_p: Vec::new(),
         };
         me.read_state();
         me.committed_x.clone_from(&me.x);
@@ -142,6 +144,7 @@ impl<'a> ParticleLink<'a> {
             nodes,
             mesh,
             &locator,
+            &coupling::Surface::new(nodes, mesh),
             &at_rest,
             &self.volumes,
             &mut self.hints,
@@ -285,6 +288,10 @@ impl ParticleLink<'_> {
 }
 
 impl Coupling for ParticleLink<'_> {
+    fn predict(&mut self, it: Iteration, nodes: &mut Nodes) {
+        coupling::predict_fluid_fraction(nodes, it.dt);
+    }
+
     fn iterate(
         &mut self,
         it: Iteration,
@@ -298,26 +305,40 @@ impl Coupling for ParticleLink<'_> {
         // Fluid at the particle centres (positions of the last iteration, tⁿ at k = 1).
         let locator = Locator::new(nodes, mesh);
         let surface = coupling::Surface::new(nodes, mesh);
+        coupling::pressure_gradients(nodes, mesh, &mut self.grad_p);
         let ff = fields_fields(2);
         self.outgoing.clear();
         for i in 0..self.n {
             let located = locator.locate_near(nodes, mesh, self.x[i], &mut self.hints[i]);
+            // The surface matters to a particle that may touch it during the step: within a
+            // radius of where it was at the last iteration, plus twice what it moves in a step.
             let radius = (self.samples[i].volume / std::f64::consts::PI).sqrt();
-            match surface.submerged(nodes, mesh, self.x[i], radius, located) {
-                Some((fraction, e, w)) => {
-                    let f = coupling::fields_at(nodes, mesh, e, w);
+            let moved = (self.x[i] - self.committed_x[i]).norm() + self.v[i].norm() * it.dt;
+            let reach = radius + 2.0 * moved;
+            match surface.seen_from(nodes, mesh, self.x[i], reach, located) {
+                Some(s) => {
+                    let f = coupling::fields_at(nodes, mesh, &self.grad_p, s.element, s.weights);
                     self.outgoing.extend_from_slice(&[
                         f.velocity.x,
                         f.velocity.y,
                         f.grad_p.x,
                         f.grad_p.y,
                         f.n_f,
-                        fraction,
+                        s.normal.x,
+                        s.normal.y,
+                        s.offset,
                     ]);
                 }
-                None => self
-                    .outgoing
-                    .extend_from_slice(&[0.0, 0.0, 0.0, 0.0, 1.0, 0.0]),
+                None => self.outgoing.extend_from_slice(&[
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    1.0,
+                    0.0,
+                    0.0,
+                    f64::NEG_INFINITY,
+                ]),
             }
         }
         // The exchanged fields before this iteration, to measure their change.
@@ -338,6 +359,7 @@ impl Coupling for ParticleLink<'_> {
             nodes,
             mesh,
             &locator,
+            &surface,
             &self.samples,
             &self.volumes,
             &mut self.hints,

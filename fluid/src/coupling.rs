@@ -2,7 +2,8 @@
 //!
 //! - [`Locator`]: which fluid element holds a point, with its shape-function values;
 //! - [`fields_at`]: fluid velocity, pressure gradient and n_f at a particle centre (what the
-//!   particles need for drag and buoyancy);
+//!   particles need for drag and buoyancy), the gradient recovered at the nodes
+//!   ([`pressure_gradients`]) so that it is continuous;
 //! - [`node_volumes`]: the representative volume V_j of each node (Fig. 2): a third of the area
 //!   of every element around it;
 //! - [`particles_to_nodes`]: n_f per node (Eq. 2) and f^pf = −f^fp per node (Eq. 18);
@@ -11,7 +12,10 @@
 //! A particle's volume and drag go to the three nodes of the element that holds its centre, in
 //! proportion to the shape functions there. For a particle sitting on a node this is Eq. (2) and
 //! Eq. (18) exactly (all of it counts for that node's volume); elsewhere it spreads the particle
-//! smoothly instead of switching it from one node to the next as it moves.
+//! smoothly instead of switching it from one node to the next as it moves. A particle crossing
+//! the free surface counts with the part of its volume below the surface, and its drag goes to
+//! the element where it reads the fluid (the nearest surface point when its centre is out of
+//! the water), so that n_f and f^pf change smoothly as it enters or leaves the water.
 
 use crate::mesh::{signed_area, Mesh};
 use crate::nodes::{Nodes, Vec2};
@@ -159,25 +163,54 @@ pub struct FieldsAt {
     pub n_f: f64,
 }
 
-/// Velocity, pressure gradient (constant per P1 element) and n_f in element `e` at shape
-/// functions `n`.
-pub fn fields_at(nodes: &Nodes, mesh: &Mesh, e: usize, n: [f64; 3]) -> FieldsAt {
+/// The pressure gradient recovered at the nodes: at each node, the area-weighted mean of the
+/// (constant) gradients of the P1 elements around it (0 at a node in no element).
+///
+/// Why: the gradient of P1 pressure jumps from element to element, so a particle that ends a
+/// step on one side of an element edge gets another buoyancy than on the other side, and the
+/// fluid–particle iteration can swing between the two for good (measured on
+/// `particles_into_water`: single particles alternating between two end positions 0.07 mm
+/// apart, across an edge, for 20 iterations). Interpolated from the nodes, ∇p is continuous,
+/// and exact wherever the pressure is linear (water at rest).
+pub fn pressure_gradients(nodes: &Nodes, mesh: &Mesh, out: &mut Vec<Vec2>) {
+    out.clear();
+    out.resize(nodes.len(), Vec2::zeros());
+    let mut weight = vec![0.0; nodes.len()];
+    for el in &mesh.elements {
+        let [a, b, c] = el.map(|i| nodes.x[i as usize]);
+        let [pa, pb, pc] = el.map(|i| nodes.p[i as usize]);
+        let area2 = (b - a).perp(&(c - a));
+        // ∇N_a = perp(opposite edge) / 2A.
+        let grad = |e1: Vec2, e2: Vec2| Vec2::new(e1.y - e2.y, e2.x - e1.x) / area2;
+        let g = grad(b, c) * pa + grad(c, a) * pb + grad(a, b) * pc;
+        for &i in el {
+            out[i as usize] += g * area2.abs();
+            weight[i as usize] += area2.abs();
+        }
+    }
+    for (g, w) in out.iter_mut().zip(&weight) {
+        if *w > 0.0 {
+            *g /= *w;
+        }
+    }
+}
+
+/// Velocity, pressure gradient (from the recovered nodal gradients `grad_p` of
+/// [`pressure_gradients`]) and n_f in element `e` at shape functions `n`.
+pub fn fields_at(nodes: &Nodes, mesh: &Mesh, grad_p: &[Vec2], e: usize, n: [f64; 3]) -> FieldsAt {
     let el = mesh.elements[e];
-    let [a, b, c] = el.map(|i| nodes.x[i as usize]);
-    let [pa, pb, pc] = el.map(|i| nodes.p[i as usize]);
-    let area2 = (b - a).perp(&(c - a));
-    // ∇N_a = perp(opposite edge) / 2A.
-    let grad = |e1: Vec2, e2: Vec2| Vec2::new(e1.y - e2.y, e2.x - e1.x) / area2;
-    let grad_p = grad(b, c) * pa + grad(c, a) * pb + grad(a, b) * pc;
     let mut velocity = Vec2::zeros();
+    let mut gradient = Vec2::zeros();
     let mut n_f = 0.0;
     for k in 0..3 {
-        velocity += nodes.v[el[k] as usize] * n[k];
-        n_f += nodes.n_f[el[k] as usize] * n[k];
+        let j = el[k] as usize;
+        velocity += nodes.v[j] * n[k];
+        gradient += grad_p[j] * n[k];
+        n_f += nodes.n_f[j] * n[k];
     }
     FieldsAt {
         velocity,
-        grad_p,
+        grad_p: gradient,
         n_f,
     }
 }
@@ -206,56 +239,65 @@ impl Surface {
         }
     }
 
-    /// How much of a disc of radius `r` at `p` is in the fluid, and where to read the fluid it
-    /// sees. A disc whose centre lies in an element (`located`) away from the free surface is
-    /// wholly submerged. Near the surface the nearest free-surface edge is taken as flat and the
-    /// fraction is the area of the disc on its fluid side, so that buoyancy and drag fade out as
-    /// a particle breaches the surface instead of switching off (a floating particle then finds
-    /// its waterline). A centre outside the fluid reads the fluid at the closest point of that
-    /// edge. Returns (fraction, element, shape functions), or `None` out of reach of the fluid.
-    pub fn submerged(
+    /// The free surface as a particle at `p` sees it, and where it reads the fluid. A centre in
+    /// an element (`located`) away from the free surface is in the fluid. Within `reach` of the
+    /// surface (a radius plus how far the particle may move in the step), the nearest
+    /// free-surface edge is taken as flat: the particle gets it as a half-plane, so that it can
+    /// measure how much of itself is below the water at every sub-step (buoyancy and drag then
+    /// fade in and out as it crosses the surface, where it crosses it). A centre outside the
+    /// fluid reads the fluid at the closest point of that edge. `None`: out of reach.
+    pub fn seen_from(
         &self,
         nodes: &Nodes,
         mesh: &Mesh,
         p: Vec2,
-        r: f64,
+        reach: f64,
         located: Option<(usize, [f64; 3])>,
-    ) -> Option<(f64, usize, [f64; 3])> {
+    ) -> Option<SurfaceSeen> {
+        let in_fluid = |(element, weights): (usize, [f64; 3])| SurfaceSeen {
+            element,
+            weights,
+            normal: Vec2::zeros(),
+            offset: f64::INFINITY,
+        };
         if let Some((e, _)) = located {
             let near_surface = mesh.elements[e]
                 .iter()
                 .any(|&i| mesh.on_surface[i as usize]);
             if !near_surface {
-                return located.map(|(e, n)| (1.0, e, n));
+                return located.map(in_fluid);
             }
         }
         // The nearest free-surface edge.
-        let mut best: Option<(f64, Vec2, usize)> = None;
+        let mut best: Option<(f64, Vec2, Vec2, usize)> = None;
         for &(a, b, e) in &self.edges {
             let ab = b - a;
             let t = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
             let q = a + ab * t;
             let dist = (p - q).norm();
             if best.is_none_or(|(d, ..)| dist < d) {
-                best = Some((dist, q, e));
+                best = Some((dist, q, ab, e));
             }
         }
-        let Some((dist, q, e)) = best else {
-            return located.map(|(e, n)| (1.0, e, n));
+        let Some((dist, q, ab, e)) = best else {
+            return located.map(in_fluid);
         };
-        if dist >= r {
-            // Farther than a radius from the surface: all in, or all out.
-            return located.map(|(e, n)| (1.0, e, n));
+        if dist >= reach {
+            return located.map(in_fluid);
         }
-        // Depth of the centre below the surface: positive in the fluid, negative above it.
-        let depth = if located.is_some() { dist } else { -dist };
-        // Area of the disc beyond a chord at |depth| from its centre, over π r².
-        let d = depth.abs().min(r);
-        let segment =
-            (r * r * (d / r).acos() - d * (r * r - d * d).sqrt()) / (std::f64::consts::PI * r * r);
-        let fraction = if depth >= 0.0 { 1.0 - segment } else { segment };
-        let (element, n) = match located {
-            Some((e, n)) => (e, n),
+        // Out of the fluid, through the nearest point q (across the edge, fluid on its left,
+        // when the centre is on it).
+        let normal = if dist > 0.0 {
+            if located.is_some() {
+                (q - p) / dist
+            } else {
+                (p - q) / dist
+            }
+        } else {
+            Vec2::new(ab.y, -ab.x) / ab.norm()
+        };
+        let (element, weights) = match located {
+            Some(l) => l,
             None => {
                 // Shape functions at the edge point q (on the element's boundary).
                 let el = mesh.elements[e];
@@ -266,7 +308,47 @@ impl Surface {
                 (e, [l0, l1, 1.0 - l0 - l1])
             }
         };
-        Some((fraction, element, n))
+        Some(SurfaceSeen {
+            element,
+            weights,
+            normal,
+            offset: normal.dot(&q),
+        })
+    }
+}
+
+/// What [`Surface::seen_from`] returns: where to read the fluid, and the free surface as the
+/// half-plane {x : normal·x ≤ offset} of fluid (a point x lies `offset − normal·x` below the
+/// surface). In the fluid away from the surface: normal 0, offset +∞.
+#[derive(Debug, Clone, Copy)]
+pub struct SurfaceSeen {
+    /// Element to read the fluid in.
+    pub element: usize,
+    /// Shape functions of the reading point in it.
+    pub weights: [f64; 3],
+    /// Outward unit normal of the surface (0 away from it).
+    pub normal: Vec2,
+    /// normal · (a point of the surface), m (+∞ away from it).
+    pub offset: f64,
+}
+
+/// Share of a disc of radius `r` below a flat surface when its centre lies `depth` below it
+/// (negative: above): the area of the segment below the chord over π r². The particle process
+/// scales its fluid forces by the same share (`particles::Space::submerged_fraction`).
+pub fn disc_submerged_fraction(depth: f64, r: f64) -> f64 {
+    if depth >= r {
+        return 1.0;
+    }
+    if depth <= -r {
+        return 0.0;
+    }
+    let d = depth.abs();
+    let segment =
+        (r * r * (d / r).acos() - d * (r * r - d * d).sqrt()) / (std::f64::consts::PI * r * r);
+    if depth >= 0.0 {
+        1.0 - segment
+    } else {
+        segment
     }
 }
 
@@ -369,8 +451,9 @@ pub struct Distribution {
 }
 
 /// n_f = 1 − (particle volume at the node) / V_j (Eq. 2) and f^pf = −(drag at the node) / V_j
-/// (Eq. 18, with Step 7's sign), each particle shared among the nodes of its element by the
-/// shape functions. `hints` holds each particle's element of the last call (see
+/// (Eq. 18, with Step 7's sign), each particle shared among the nodes of the element where it
+/// reads the fluid ([`Surface::seen_from`]) by the shape functions, with the part of its volume
+/// below the free surface. `hints` holds each particle's element of the last call (see
 /// [`Locator::locate_near`]).
 ///
 /// n_f stays at or above `min_fraction`: where particles crowd into the small volume of a
@@ -378,10 +461,12 @@ pub struct Distribution {
 /// values no packing has, down to zero. The excess is first spread to neighbouring nodes
 /// ([`spill_over`]); only where the whole neighbourhood is full is n_f held at the limit, and
 /// that is reported (`Distribution::limited`, counted in `summary.json`), not silent.
+#[allow(clippy::too_many_arguments)]
 pub fn particles_to_nodes(
     nodes: &mut Nodes,
     mesh: &Mesh,
     locator: &Locator,
+    surface: &Surface,
     particles: &[ParticleSample],
     volumes: &[f64],
     hints: &mut [u32],
@@ -394,13 +479,20 @@ pub fn particles_to_nodes(
     let mut outside = 0;
     let mut limited = 0;
     for (p, hint) in particles.iter().zip(hints.iter_mut()) {
-        match locator.locate_near(nodes, mesh, p.x, hint) {
-            Some((e, w)) => {
+        let located = locator.locate_near(nodes, mesh, p.x, hint);
+        let radius = (p.volume / std::f64::consts::PI).sqrt();
+        match surface.seen_from(nodes, mesh, p.x, radius, located) {
+            Some(s) => {
+                let wet = if s.offset == f64::INFINITY {
+                    p.volume
+                } else {
+                    p.volume * disc_submerged_fraction(s.offset - s.normal.dot(&p.x), radius)
+                };
                 for k in 0..3 {
-                    let j = mesh.elements[e][k] as usize;
-                    solid[j] += w[k] * p.volume;
-                    drag[j] += p.drag * w[k];
-                    beta[j] += p.beta * w[k];
+                    let j = mesh.elements[s.element][k] as usize;
+                    solid[j] += s.weights[k] * wet;
+                    drag[j] += p.drag * s.weights[k];
+                    beta[j] += p.beta * s.weights[k];
                 }
             }
             None => outside += 1,
@@ -445,8 +537,24 @@ pub struct Iteration {
     pub dt: f64,
 }
 
+/// The first iterate of n_f for a coupled step: n_f(tⁿ) continued at the last step's rate of
+/// change ([`Nodes::n_f_rate`]), n_f = n_f(tⁿ) exp(rate Δt), at most 1. Starting from n_f(tⁿ)
+/// instead tells the first solve that the particles stand still: in a settling suspension its
+/// fluid velocity came out at 15% of the converged one, and the second iteration had to undo
+/// it (median 6 iterations per step on `cases/suspension.toml`, 5 with this guess).
+pub fn predict_fluid_fraction(nodes: &mut Nodes, dt: f64) {
+    for i in 0..nodes.len() {
+        if nodes.n_f_rate[i] != 0.0 {
+            nodes.n_f[i] = (nodes.n_f_old[i] * (nodes.n_f_rate[i] * dt).exp()).min(1.0);
+        }
+    }
+}
+
 /// The particle side of the coupled step, seen from the fluid (Steps 5–7 of Section 9).
 pub trait Coupling {
+    /// Before the first iteration of a step attempt (`it.k` = 0): the first guess of n_f and
+    /// f^pf. By default they stay as they are (their values at tⁿ, or as a test prescribed them).
+    fn predict(&mut self, _it: Iteration, _nodes: &mut Nodes) {}
     /// After Steps 1–4 of an iteration: exchange with the particles and set `nodes.n_f` and
     /// `nodes.f_pf`. Returns the relative change of the exchanged fields since the previous
     /// iteration, which Step 8 requires to be below the velocity tolerance too.
@@ -504,6 +612,77 @@ mod tests {
         (nodes, mesh)
     }
 
+    /// The recovered gradient is exact for a linear pressure, at every node and between them.
+    #[test]
+    fn recovered_pressure_gradient_is_exact_for_a_linear_pressure() {
+        let (mut nodes, mesh) = square();
+        for i in 0..nodes.len() {
+            nodes.p[i] = 3.0 + 2.0 * nodes.x[i].x - 9810.0 * nodes.x[i].y;
+        }
+        let mut g = Vec::new();
+        pressure_gradients(&nodes, &mesh, &mut g);
+        assert!(g
+            .iter()
+            .all(|g| (g - Vec2::new(2.0, -9810.0)).norm() < 1e-9));
+        let f = fields_at(&nodes, &mesh, &g, 4, [0.2, 0.3, 0.5]);
+        assert!((f.grad_p - Vec2::new(2.0, -9810.0)).norm() < 1e-9);
+    }
+
+    /// A particle leaving the water through the top of the square counts with the part of it
+    /// still below the surface: its volume goes out smoothly, not at once when its centre
+    /// leaves the mesh, and its drag stays with the fluid as long as it touches the water.
+    #[test]
+    fn a_particle_crossing_the_surface_counts_with_its_wet_part() {
+        let (mut nodes, mesh) = square();
+        let (locator, surface) = (Locator::new(&nodes, &mesh), Surface::new(&nodes, &mesh));
+        let mut volumes = Vec::new();
+        node_volumes(&nodes, &mesh, &mut volumes);
+        let r: f64 = 0.1;
+        let mut solid_at = |y: f64| {
+            let p = ParticleSample {
+                x: Vec2::new(1.5, y),
+                volume: std::f64::consts::PI * r * r,
+                drag: Vec2::new(0.0, 1.0),
+                beta: 1.0,
+            };
+            let mut hints = vec![u32::MAX];
+            particles_to_nodes(
+                &mut nodes,
+                &mesh,
+                &locator,
+                &surface,
+                &[p],
+                &volumes,
+                &mut hints,
+                0.2,
+            )
+            .unwrap();
+            let solid: f64 = (0..nodes.len())
+                .map(|j| (1.0 - nodes.n_f[j]) * volumes[j])
+                .sum();
+            let force: f64 = (0..nodes.len()).map(|j| nodes.f_pf[j].y * volumes[j]).sum();
+            (solid / p.volume, force)
+        };
+        // The top of the square is y = 3. Half a radius below it, all but the segment beyond a
+        // chord at r/2: 1 − (acos ½ − ½ √¾)/π.
+        let segment = ((0.5f64).acos() - 0.5 * 0.75f64.sqrt()) / std::f64::consts::PI;
+        for (y, share) in [
+            (2.8, 1.0),
+            (3.0 - 0.5 * r, 1.0 - segment),
+            (3.0, 0.5),
+            (3.0 + 0.5 * r, segment),
+            (3.0 + 1.5 * r, 0.0),
+        ] {
+            let (solid, force) = solid_at(y);
+            let force_expected = if y < 3.0 + r { -1.0 } else { 0.0 };
+            assert!(
+                (solid - share).abs() < 1e-12,
+                "y = {y}: {solid} against {share}"
+            );
+            assert!((force - force_expected).abs() < 1e-12, "y = {y}: {force}");
+        }
+    }
+
     /// Eq. 2 and Eq. 18 as distributed here conserve what they distribute: the solid volume
     /// Σ (1 − n_f) V_j is the particles' volume and Σ f^pf V_j is minus their drag, also when
     /// particles crowd into one node and spill over to its neighbours.
@@ -511,6 +690,7 @@ mod tests {
     fn particle_volume_and_drag_are_conserved_by_the_distribution() {
         let (mut nodes, mesh) = square();
         let locator = Locator::new(&nodes, &mesh);
+        let surface = Surface::new(&nodes, &mesh);
         let mut volumes = Vec::new();
         node_volumes(&nodes, &mesh, &mut volumes);
         assert!((volumes.iter().sum::<f64>() - 9.0).abs() < 1e-12);
@@ -525,7 +705,7 @@ mod tests {
             .collect();
         let mut hints = vec![u32::MAX; particles.len()];
         let d = particles_to_nodes(
-            &mut nodes, &mesh, &locator, &particles, &volumes, &mut hints, 0.2,
+            &mut nodes, &mesh, &locator, &surface, &particles, &volumes, &mut hints, 0.2,
         )
         .unwrap();
         assert_eq!(

@@ -36,6 +36,11 @@ pub struct Nodes {
     pub n_f: Vec<f64>,
     /// Fluid volume fraction at t^n, for D n_f/Dt in the mass balance (Eq. 8/24).
     pub n_f_old: Vec<f64>,
+    /// D(ln n_f)/Dt over the last committed step, 1/s: the first Newton iteration of the next
+    /// step starts from n_f = n_f(tⁿ) exp(rate Δt) instead of n_f(tⁿ), so that the mass balance
+    /// of its first solve already sees the particles moving (a settling suspension's backflow).
+    /// Only the starting guess depends on it, not the converged step.
+    pub n_f_rate: Vec<f64>,
     /// Particle-to-fluid force per unit volume f^pf at the node, N/m³ (Eq. 1, Eq. 18 with the sign
     /// of Step 7). Set by the coupling.
     pub f_pf: Vec<Vec2>,
@@ -68,6 +73,7 @@ impl Nodes {
         self.kind.push(kind);
         self.n_f.push(1.0);
         self.n_f_old.push(1.0);
+        self.n_f_rate.push(0.0);
         self.f_pf.push(Vec2::zeros());
         self.drag_tangent.push(0.0);
     }
@@ -100,6 +106,7 @@ impl Nodes {
         filter(&mut self.kind, keep);
         filter(&mut self.n_f, keep);
         filter(&mut self.n_f_old, keep);
+        filter(&mut self.n_f_rate, keep);
         filter(&mut self.f_pf, keep);
         filter(&mut self.drag_tangent, keep);
     }

@@ -324,7 +324,7 @@ impl FluidSolver {
                     self.t += dt;
                     self.steps += 1;
                     self.move_walls(dt);
-                    self.commit_coupling_fields();
+                    self.commit_coupling_fields(dt);
                     report.volume = self.volume();
                     report.isolated = (0..self.nodes.len())
                         .filter(|&i| self.nodes.is_fluid(i) && !self.mesh.in_mesh[i])
@@ -487,6 +487,15 @@ impl FluidSolver {
             .filter(|&i| has_p(i))
             .map(|i| self.scratch.p_old[i].powi(2)));
 
+        coupling.predict(
+            crate::coupling::Iteration {
+                step: self.steps,
+                k: 0,
+                t: self.t,
+                dt,
+            },
+            &mut self.nodes,
+        );
         let mut converged = false;
         let mut k = 0;
         while k < params.max_iterations {
@@ -860,9 +869,14 @@ impl FluidSolver {
         }
     }
 
-    /// On acceptance, the coupling fields at tⁿ⁺¹ become those at tⁿ of the next step.
-    fn commit_coupling_fields(&mut self) {
-        self.nodes.n_f_old.clone_from(&self.nodes.n_f);
+    /// On acceptance, the coupling fields at tⁿ⁺¹ become those at tⁿ of the next step, and
+    /// D(ln n_f)/Dt of the step is kept for the next step's first iterate.
+    fn commit_coupling_fields(&mut self, dt: f64) {
+        let nodes = &mut self.nodes;
+        for i in 0..nodes.len() {
+            nodes.n_f_rate[i] = (nodes.n_f[i] / nodes.n_f_old[i]).ln() / dt;
+        }
+        nodes.n_f_old.clone_from(&nodes.n_f);
     }
 }
 

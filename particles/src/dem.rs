@@ -287,7 +287,8 @@ impl<S: Space> Dem<S> {
         if let Some(forcing) = &self.forcing {
             let p = &mut self.state.particles;
             for i in 0..p.len() {
-                let (drag, buoyancy, beta) = forcing.forces(i, p.radius[i], p.v[i], gravity);
+                let (drag, buoyancy, beta) =
+                    forcing.forces(i, p.radius[i], p.x[i], p.v[i], gravity);
                 self.drag_now[i] = drag;
                 self.beta_now[i] = beta;
                 p.fluid_force[i] = drag + buoyancy;

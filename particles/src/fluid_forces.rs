@@ -226,9 +226,30 @@ pub struct FluidSeen<S: crate::Space> {
     pub grad_p: Vec<S::Vector>,
     /// Fluid volume fraction at the centre.
     pub fraction: Vec<f64>,
-    /// Fraction of the particle in the fluid (0 outside: no fluid force; between 0 and 1 while
-    /// it crosses the free surface: buoyancy and drag scaled by it).
-    pub submerged: Vec<f64>,
+    /// The free surface near the particle as a half-plane (a half-space in 3D), `normal` out
+    /// of the fluid: a point x lies `offset − normal·x` below it. Buoyancy and drag are scaled
+    /// by the share of the particle below it ([`FluidSeen::submerged`]), evaluated at the
+    /// particle's position of each sub-step, so a particle that enters or leaves the water
+    /// within a step feels the fluid from the moment it does. Far from the surface the normal is
+    /// zero and the offset +∞ (in the fluid) or −∞ (out of its reach).
+    pub surface_normal: Vec<S::Vector>,
+    /// See `surface_normal`, m.
+    pub surface_offset: Vec<f64>,
+}
+
+impl<S: crate::Space> FluidSeen<S> {
+    /// Share of particle `i`, of radius `r` and centre `x`, in the fluid.
+    #[inline]
+    pub fn submerged(&self, i: usize, x: S::Vector, r: f64) -> f64 {
+        let offset = self.surface_offset[i];
+        if offset == f64::INFINITY {
+            return 1.0;
+        }
+        if offset == f64::NEG_INFINITY {
+            return 0.0;
+        }
+        S::submerged_fraction(offset - S::dot(self.surface_normal[i], x), r)
+    }
 }
 
 /// Everything the DEM needs to apply fluid forces during its sub-steps.
@@ -255,21 +276,23 @@ impl<S: crate::Space> FluidForcing<S> {
                 velocity: vec![S::zero(); n],
                 grad_p: vec![S::zero(); n],
                 fraction: vec![1.0; n],
-                submerged: vec![0.0; n],
+                surface_normal: vec![S::zero(); n],
+                surface_offset: vec![f64::NEG_INFINITY; n],
             },
         }
     }
 
-    /// (drag, buoyancy, drag coefficient |F_d| / |slip|) on particle `i` of radius `r` moving
-    /// at `v`, under `gravity`.
+    /// (drag, buoyancy, drag coefficient |F_d| / |slip|) on particle `i` of radius `r` at `x`
+    /// moving at `v`, under `gravity`.
     pub fn forces(
         &self,
         i: usize,
         r: f64,
+        x: S::Vector,
         v: S::Vector,
         gravity: S::Vector,
     ) -> (S::Vector, S::Vector, f64) {
-        let submerged = self.seen.submerged[i];
+        let submerged = self.seen.submerged(i, x, r);
         if submerged <= 0.0 {
             return (S::zero(), S::zero(), 0.0);
         }

@@ -218,13 +218,9 @@ impl ParticleProbe {
             }
             ParticleProbe::MeanFluidFraction { .. } => match &dem.forcing {
                 Some(f) => {
-                    let (sum, n) = f
-                        .seen
-                        .fraction
-                        .iter()
-                        .zip(&f.seen.submerged)
-                        .filter(|(_, &s)| s > 0.0)
-                        .fold((0.0, 0usize), |(s, n), (&x, _)| (s + x, n + 1));
+                    let (sum, n) = (0..p.len())
+                        .filter(|&i| f.seen.submerged(i, p.x[i], p.radius[i]) > 0.0)
+                        .fold((0.0, 0usize), |(s, n), i| (s + f.seen.fraction[i], n + 1));
                     if n > 0 {
                         sum / n as f64
                     } else {

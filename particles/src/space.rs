@@ -73,6 +73,10 @@ pub trait Space: Copy + Debug + Send + Sync + Default + 'static {
     fn volume(r: f64) -> f64;
     /// Projected area normal to a flow (length 2r per unit thickness in 2D).
     fn projected_area(r: f64) -> f64;
+    /// Share of a particle of radius `r` below a flat surface when its centre lies `depth`
+    /// below it (negative: above): 1 from `depth ≥ r`, 0 up to `depth ≤ −r`, in between the
+    /// area of a disc's segment (2D) or the volume of a sphere's cap (3D) over the whole.
+    fn submerged_fraction(depth: f64, r: f64) -> f64;
     /// A vector from its components; `None` if the slice has the wrong length.
     fn from_slice(c: &[f64]) -> Option<Self::Vector>;
     /// Components padded to three (z = 0 in 2D), for VTK.
@@ -134,6 +138,23 @@ impl Space for Plane {
     fn projected_area(r: f64) -> f64 {
         2.0 * r
     }
+    fn submerged_fraction(depth: f64, r: f64) -> f64 {
+        if depth >= r {
+            return 1.0;
+        }
+        if depth <= -r {
+            return 0.0;
+        }
+        // The segment beyond a chord at |depth| from the centre, over π r².
+        let d = depth.abs();
+        let segment =
+            (r * r * (d / r).acos() - d * (r * r - d * d).sqrt()) / (std::f64::consts::PI * r * r);
+        if depth >= 0.0 {
+            1.0 - segment
+        } else {
+            segment
+        }
+    }
     #[inline]
     fn from_slice(c: &[f64]) -> Option<Vector2<f64>> {
         (c.len() == 2).then(|| Vector2::new(c[0], c[1]))
@@ -187,6 +208,11 @@ impl Space for Space3 {
     fn projected_area(r: f64) -> f64 {
         std::f64::consts::PI * r * r
     }
+    fn submerged_fraction(depth: f64, r: f64) -> f64 {
+        // The cap below the surface has height h = r + depth: π h² (3r − h)/3 over 4π r³/3.
+        let h = (r + depth).clamp(0.0, 2.0 * r);
+        h * h * (3.0 * r - h) / (4.0 * r * r * r)
+    }
     #[inline]
     fn from_slice(c: &[f64]) -> Option<Vector3<f64>> {
         (c.len() == 3).then(|| Vector3::new(c[0], c[1], c[2]))
@@ -214,6 +240,27 @@ fn cross(a: Vector3<f64>, b: Vector3<f64>) -> Vector3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Half in at the surface, all in a radius below, nothing a radius above, and the
+    /// segment and cap areas at half a radius: (acos ½ − ½ √¾)/π below the chord for a disc,
+    /// h²(3r − h)/4r³ with h = 3r/2 for a sphere.
+    #[test]
+    fn submerged_fractions_are_segment_and_cap_shares() {
+        let r = 0.002;
+        for f in [Plane::submerged_fraction, Space3::submerged_fraction] {
+            assert!((f(0.0, r) - 0.5).abs() < 1e-15);
+            assert_eq!(
+                (f(r, r), f(-r, r), f(2.0 * r, r), f(-2.0 * r, r)),
+                (1.0, 0.0, 1.0, 0.0)
+            );
+            for d in [0.1, 0.37, 0.8] {
+                assert!((f(d * r, r) + f(-d * r, r) - 1.0).abs() < 1e-14);
+            }
+        }
+        let segment = ((0.5f64).acos() - 0.5 * 0.75f64.sqrt()) / std::f64::consts::PI;
+        assert!((Plane::submerged_fraction(0.5 * r, r) - (1.0 - segment)).abs() < 1e-14);
+        assert!((Space3::submerged_fraction(0.5 * r, r) - 0.84375).abs() < 1e-14);
+    }
 
     #[test]
     fn plane_cross_products_are_the_z_components_of_3d() {

@@ -264,7 +264,7 @@ impl<S: Space> Dem<S> {
                         let p = &dem.state.particles;
                         for i in part(p.id.len(), threads, tid) {
                             let (drag, buoyancy, beta) =
-                                forcing.forces(i, p.radius[i], p.v[i], dem.gravity);
+                                forcing.forces(i, p.radius[i], p.x[i], p.v[i], dem.gravity);
                             unsafe {
                                 *v.drag_now.at(i) = drag;
                                 *v.beta_now.at(i) = beta;

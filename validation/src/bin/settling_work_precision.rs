@@ -7,7 +7,7 @@
 //!  [--spacings 0.02,0.01,0.005] [--out out/settling_work_precision]`
 //! Writes `settling_work_precision.csv` and `.png`.
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use clap::Parser;
 use std::path::PathBuf;
 use std::process::Command;
@@ -51,9 +51,17 @@ fn main() -> Result<()> {
         "spacing,h_over_d,wall_seconds,terminal_velocity,relative_error,newton_median\n",
     );
     let mut points = Vec::new();
+    let spacing_line = base
+        .lines()
+        .find(|l| l.starts_with("spacing = "))
+        .context("the case has no `spacing = ` line")?
+        .to_string();
+    if !base.contains("end = 1.0") {
+        bail!("the case has no `end = 1.0` line");
+    }
     for &h in &args.spacings {
         let text = base
-            .replace("spacing = 0.01\n", &format!("spacing = {h}\n"))
+            .replace(&spacing_line, &format!("spacing = {h}"))
             .replace("end = 1.0", "end = 0.6");
         let dir = args.out.join(format!("h{h}"));
         std::fs::create_dir_all(&dir)?;
