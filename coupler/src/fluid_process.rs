@@ -228,8 +228,9 @@ fn run_inner(
         dem: dem.dem_seconds,
         // The fluid's wait, less the particle process's DEM work and frame writing.
         exchange: link.as_ref().map_or(0.0, |l| {
-            (l.seconds - dem.dem_seconds - dem.output_seconds).max(0.0)
+            (l.seconds - l.local_seconds - dem.dem_seconds - dem.output_seconds).max(0.0)
         }),
+        coupling: link.as_ref().map_or(0.0, |l| l.local_seconds),
         output: output_seconds + dem.output_seconds,
     };
     if let Some(l) = &link {

@@ -84,8 +84,14 @@ pub struct PhaseSeconds {
     pub solve: f64,
     /// Particle solver (0 without particles).
     pub dem: f64,
-    /// Fluid–particle exchange (0 without particles).
+    /// Fluid–particle exchange (0 without particles): what the process boundary costs, i.e.
+    /// the fluid's time waiting for the particles' answers, less the particle process's DEM
+    /// work and frame writing. Packing, copying, checking and waking up on both sides.
     pub exchange: f64,
+    /// The fluid's side of the coupling physics (0 without particles): locating the particles
+    /// in the mesh, the fluid at their centres, n_f and f^pf per node (Eqs. 2 and 18), the
+    /// relaxation of the exchanged fields. One solver holding both phases would do it too.
+    pub coupling: f64,
     /// Writing series, VTK and summary.
     pub output: f64,
 }

@@ -47,9 +47,9 @@ pub struct ParticleLink<'a> {
     pub last_ack: Vec<f64>,
     /// Commits at or after this time ask for a VTK frame of the particles.
     pub next_frame: f64,
-    /// Seconds spent in the exchange (waiting for the particle process included).
+    /// Seconds spent in the coupling: waiting for the particle process and the work here.
     pub seconds: f64,
-    /// Of which: preparing and using the fields here (location, interpolation, Eqs. 2 and 18).
+    /// Of which: the work here (location, interpolation, Eqs. 2 and 18, relaxation).
     pub local_seconds: f64,
     /// Step attempts rolled back.
     pub rollbacks: usize,

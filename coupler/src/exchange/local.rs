@@ -35,7 +35,7 @@ pub fn pair() -> (LocalEnd, LocalEnd) {
 
 impl Transport for LocalEnd {
     fn send(&mut self, header: Header, payload: &[f64]) -> Result<(), ExchangeError> {
-        let header = self.seq.stamp(header, payload);
+        let header = self.seq.stamp(header, super::protocol::checksum(payload));
         self.tx
             .send((header, payload.to_vec()))
             .map_err(|_| ExchangeError::PeerGone {

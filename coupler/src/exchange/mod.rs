@@ -99,11 +99,11 @@ pub(crate) struct Sequencer {
 }
 
 impl Sequencer {
-    /// Stamps an outgoing header.
-    pub(crate) fn stamp(&mut self, mut header: Header, payload: &[f64]) -> Header {
+    /// Stamps an outgoing header with the next sequence number and the payload's checksum.
+    pub(crate) fn stamp(&mut self, mut header: Header, checksum: u64) -> Header {
         self.sent += 1;
         header.sequence = self.sent;
-        header.checksum = protocol::checksum(payload);
+        header.checksum = checksum;
         header
     }
 

@@ -5,7 +5,7 @@
 //! up dead nodes about once a second and reports the peer gone when its publisher disappears,
 //! and otherwise gives up at its deadline.
 
-use super::{ExchangeError, Header, Sequencer, Side, Transport};
+use super::{protocol, ExchangeError, Header, Sequencer, Side, Transport};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -17,6 +17,15 @@ use std::time::{Duration, Instant};
 type Pub = Publisher<ipc::Service, [f64], Header>;
 type Sub = Subscriber<ipc::Service, [f64], Header>;
 type Factory = PubSubFactory<ipc::Service, [f64], Header>;
+
+/// How long a waiting side polls for the answer (yielding the core between polls) before it
+/// sleeps on the event. An answer that comes within this time is read at once instead of after
+/// a wake-up, which on this virtual machine cost 0.5–1 ms per round trip: on
+/// `suspension_10k.toml` the exchange went from 3.6% to 2.3% of the run (medians of five). The
+/// particle side waits this short for the fluid's next iteration (about 1 ms of work there), a
+/// fluid waiting for a DEM advance polls for the first 2 ms of it and then sleeps, so no side
+/// spins for long.
+const POLL_BEFORE_SLEEP: Duration = Duration::from_millis(2);
 
 /// The service names of a run: (fluid → particles, particles → fluid).
 pub fn service_names(run_id: &str) -> (String, String) {
@@ -145,13 +154,14 @@ impl Transport for ShmEnd {
             std::thread::sleep(Duration::from_micros(200));
         }
         self.peer_seen = true;
-        let header = self.seq.stamp(header, payload);
         let mut sample = self
             .publisher
             .loan_slice_uninit(payload.len())
             .map_err(ipc("loaning a sample"))?;
-        *sample.user_header_mut() = header;
-        let sample = sample.write_from_slice(payload);
+        let checksum = protocol::copy_with_checksum(payload, sample.payload_mut());
+        *sample.user_header_mut() = self.seq.stamp(header, checksum);
+        // SAFETY: `copy_with_checksum` wrote every value of the payload.
+        let sample = unsafe { sample.assume_init() };
         sample.send().map_err(ipc("sending"))?;
         self.notifier.notify().map_err(ipc("notifying"))?;
         Ok(())
@@ -171,6 +181,10 @@ impl Transport for ShmEnd {
                 read(&header, sample.payload());
                 self.peer_seen = true;
                 return Ok(header);
+            }
+            if start.elapsed() < POLL_BEFORE_SLEEP {
+                std::thread::yield_now();
+                continue;
             }
             let elapsed = start.elapsed();
             if elapsed >= timeout {
