@@ -6,7 +6,9 @@
 //!   fluid fields it was sent, advance to tⁿ⁺¹ with DEM sub-steps (drag and buoyancy
 //!   re-evaluated each sub-step with the particle's own velocity), answer with `State`.
 //! - `Commit`: tⁿ⁺¹ becomes the committed state (and a VTK frame if asked); `Ack` carries the
-//!   particle kinetic energy and the particle probes for the fluid's `series.csv` row.
+//!   particle kinetic energy, momentum (D), the walls' impulse on the particles over the step
+//!   (D) and the particles' weight (D), for the momentum balance, then the particle probes for
+//!   the fluid's `series.csv` row.
 //! - `Rollback`: back to tⁿ. `Shutdown`: done.
 //!
 //! `State` records, per particle: x (D values), v (D), volume, mean drag over the step (D),
@@ -155,7 +157,23 @@ pub fn serve<S: Space>(
                     output_seconds += t1.elapsed().as_secs_f64();
                 }
                 reply.clear();
-                reply.push(dem.particles().kinetic_energy());
+                let p = dem.particles();
+                reply.push(p.kinetic_energy());
+                let (mut momentum, mut mass) = (S::zero(), 0.0);
+                for i in 0..p.len() {
+                    momentum += p.v[i] * p.mass[i];
+                    mass += p.mass[i];
+                }
+                let weight = dem.gravity * mass;
+                for k in 0..d {
+                    reply.push(momentum[k]);
+                }
+                for k in 0..d {
+                    reply.push(dem.wall_impulse[k]);
+                }
+                for k in 0..d {
+                    reply.push(weight[k]);
+                }
                 reply.extend(cfg.probes.iter().map(|p| p.evaluate(&dem)));
                 let len = reply.len();
                 link.send(Header::new(Kind::Ack, 1, len), &reply)?;

@@ -4,11 +4,14 @@
 
 use crate::exchange::Transport;
 use crate::output::{
-    self, CouplingStats, IterationStats, PhaseSeconds, Row, Series, SolverStats, Summary,
+    self, CouplingStats, IterationStats, MomentumStats, PhaseSeconds, Row, Series, SolverStats,
+    Summary,
 };
 use crate::particle_link::{ParticleLink, ParticleSide};
 use crate::scene::Scene;
 use anyhow::{Context, Result};
+use fluid::nodes::Vec2;
+use fluid::solver::StepReport;
 use fluid::FluidSolver;
 use std::io::Write;
 use std::path::Path;
@@ -118,6 +121,7 @@ fn run_inner(
     };
     let mut iterations: Vec<usize> = Vec::new();
     let mut node_steps = 0.0;
+    let mut momentum = MomentumAccount::default();
     let stdout = std::io::stdout();
     let result: Result<()> = (|| {
         while solver.t < t_end * (1.0 - 1e-12) {
@@ -131,6 +135,7 @@ fn run_inner(
             };
             node_steps += solver.nodes.len() as f64;
             iterations.push(r.iterations);
+            momentum.add(&r, link.as_ref());
             summary.steps += 1;
             summary.unconverged_steps += usize::from(!r.converged);
             summary.rejected_attempts += r.rejected;
@@ -160,9 +165,9 @@ fn run_inner(
                 .iter()
                 .map(|p| p.evaluate(&solver.nodes, &solver.mesh))
                 .collect();
-            let particle_ke = link.as_ref().map_or(0.0, |l| l.last_ack[0]);
+            let particle_ke = link.as_ref().map_or(0.0, |l| l.kinetic_energy);
             if let Some(l) = &link {
-                probes.extend_from_slice(&l.last_ack[1..]);
+                probes.extend_from_slice(&l.probes);
             }
             series.write(
                 &Row {
@@ -216,6 +221,7 @@ fn run_inner(
             max: iterations[n - 1],
         };
     }
+    summary.momentum = momentum.stats();
     summary.t_end = solver.t;
     summary.fluid_volume.r#final = solver.volume();
     summary.nodes.r#final = solver.nodes.len();
@@ -253,7 +259,7 @@ fn run_inner(
         lu_fallbacks: fs.lu_fallbacks,
     };
     if let (Some(l), Some(cfg)) = (&link, &scene.particles) {
-        for (p, v) in cfg.probes.iter().zip(&l.last_ack[1..]) {
+        for (p, v) in cfg.probes.iter().zip(&l.probes) {
             summary.set_probe(p.name(), *v);
         }
     }
@@ -275,4 +281,77 @@ fn run_inner(
         writeln!(stdout.lock(), "done")?;
     }
     Ok(())
+}
+
+/// The momentum balance of the run, step by step (see [`MomentumStats`]).
+#[derive(Debug, Default)]
+struct MomentumAccount {
+    initial: Option<Vec2>,
+    last: Vec2,
+    gravity: Vec2,
+    walls: Vec2,
+    particle_walls: Vec2,
+    weight_impulse: f64,
+    remesh: Vec2,
+    particle_weight_impulse: f64,
+    last_particles: Vec2,
+}
+
+impl MomentumAccount {
+    /// Adds an accepted step (its report and, coupled, the particles' acknowledgement).
+    fn add(&mut self, r: &StepReport, particles: Option<&ParticleLink>) {
+        let b = &r.momentum;
+        let (p_momentum, p_walls, p_weight) = particles
+            .map_or((Vec2::zeros(), Vec2::zeros(), Vec2::zeros()), |l| {
+                (l.momentum, l.wall_impulse, l.weight)
+            });
+        let total = b.fluid_momentum + p_momentum;
+        if self.initial.is_none() {
+            // The balance starts at the end of the first step (the particles report their
+            // momentum with a commit).
+            self.initial = Some(total);
+        } else {
+            let weight = b.fluid_weight + p_weight;
+            self.remesh += r.momentum_after_remesh - (self.last - self.last_particles);
+            self.particle_weight_impulse += p_weight.norm() * r.dt;
+            self.gravity += weight * r.dt;
+            self.weight_impulse += weight.norm() * r.dt;
+            self.walls += b.wall_force * r.dt + p_walls;
+            self.particle_walls += p_walls;
+        }
+        self.last = total;
+        self.last_particles = p_momentum;
+    }
+
+    fn stats(&self) -> Option<MomentumStats> {
+        let initial = self.initial?;
+        let residual = self.last - initial - self.gravity - self.walls;
+        let v = |x: Vec2| [x.x, x.y];
+        Some(MomentumStats {
+            initial: v(initial),
+            r#final: v(self.last),
+            gravity_impulse: v(self.gravity),
+            wall_impulse: v(self.walls),
+            residual: v(residual),
+            residual_relative_to_weight: if self.weight_impulse > 0.0 {
+                residual.norm() / self.weight_impulse
+            } else {
+                0.0
+            },
+            particle_wall_impulse: v(self.particle_walls),
+            remesh: v(self.remesh),
+            residual_relative_to_particle_weight: if self.particle_weight_impulse > 0.0 {
+                residual.norm() / self.particle_weight_impulse
+            } else {
+                0.0
+            },
+            residual_without_remesh_relative_to_particle_weight: if self.particle_weight_impulse
+                > 0.0
+            {
+                (residual - self.remesh).norm() / self.particle_weight_impulse
+            } else {
+                0.0
+            },
+        })
+    }
 }

@@ -367,18 +367,29 @@ fn print_summary(out: &Path, wall: f64) {
     } else {
         print_fluid_line(&s, wall);
         if let Some(c) = s["coupling"].as_object() {
-            let exchange = s["phase_seconds"]["exchange"].as_f64().unwrap_or(0.0);
-            let dem = s["phase_seconds"]["dem"].as_f64().unwrap_or(0.0);
+            let phase = |k: &str| s["phase_seconds"][k].as_f64().unwrap_or(0.0);
             let total = s["wall_seconds"].as_f64().unwrap_or(0.0).max(1e-12);
             println!(
-                "  {} particles: {} DEM steps in {:.1} s ({:.0}% of the run), exchange {:.1}% of the run, {} rollbacks",
+                "  {} particles: {} DEM steps in {:.1} s ({:.0}% of the run), coupling {:.1}% and exchange {:.1}% of the run, {} rollbacks",
                 s["particle_count"],
                 c["dem_steps"],
-                dem,
-                100.0 * dem / total,
-                100.0 * exchange / total,
+                phase("dem"),
+                100.0 * phase("dem") / total,
+                100.0 * phase("coupling") / total,
+                100.0 * phase("exchange") / total,
                 c["rollbacks"],
             );
+            let m = &s["momentum"];
+            if let Some(r) = m["residual_relative_to_particle_weight"].as_f64() {
+                println!(
+                    "  momentum residual {:.2}% of the particles' weight impulse ({:.2}% without the remeshes)",
+                    100.0 * r,
+                    100.0
+                        * m["residual_without_remesh_relative_to_particle_weight"]
+                            .as_f64()
+                            .unwrap_or(0.0),
+                );
+            }
         }
     }
     if let Some(p) = s["probes"].as_object() {

@@ -141,6 +141,9 @@ pub struct Summary {
     /// Fluid–particle exchange statistics (coupled scenes).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub coupling: Option<CouplingStats>,
+    /// Momentum balance of fluid plus particles (scenes with a fluid).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub momentum: Option<MomentumStats>,
     /// Final value of every probe.
     pub probes: serde_json::Map<String, serde_json::Value>,
 }
@@ -181,6 +184,39 @@ pub struct CouplingStats {
     pub particles_outside_fluid: usize,
     /// Node-iterations at which n_f was held at `particles.min_fluid_fraction`.
     pub fluid_fraction_limited: usize,
+}
+
+/// Momentum balance of fluid plus particles, per unit thickness (N s/m), from the end of the
+/// first step to the end of the run: the change of the total momentum against the impulses of
+/// gravity and of the walls (on the fluid: the residual of the wall nodes' momentum equations;
+/// on the particles: their wall contacts). Nothing else acts on the box, so `residual` is what
+/// the discretization and the coupling create or lose. The fluid counts with its own volume
+/// (n_f of the mixture's). Components (x, y).
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct MomentumStats {
+    /// Fluid plus particles at the end of the first step.
+    pub initial: [f64; 2],
+    /// At the end.
+    pub r#final: [f64; 2],
+    /// Σ Δt × (fluid weight + particle weight).
+    pub gravity_impulse: [f64; 2],
+    /// Σ Δt × (walls on the fluid) + walls on the particles.
+    pub wall_impulse: [f64; 2],
+    /// final − initial − gravity_impulse − wall_impulse.
+    pub residual: [f64; 2],
+    /// |residual| over Σ Δt × |total weight|.
+    pub residual_relative_to_weight: f64,
+    /// Σ Δt × (walls on the particles) alone.
+    pub particle_wall_impulse: [f64; 2],
+    /// Of the residual: what the remeshes changed (the fluid's momentum right after each
+    /// remesh less at the end of the step before: nodes added or removed, volumes of the new
+    /// mesh).
+    pub remesh: [f64; 2],
+    /// |residual| over Σ Δt × |particle weight| (0 without particles): the residual against
+    /// the momentum the coupling has to pass on.
+    pub residual_relative_to_particle_weight: f64,
+    /// The same for the residual less the remesh part: what the solves and the coupling leave.
+    pub residual_without_remesh_relative_to_particle_weight: f64,
 }
 
 /// Newton iteration statistics.
@@ -300,6 +336,7 @@ impl Summary {
             particle_count: 0,
             particles: None,
             coupling: None,
+            momentum: None,
             probes: serde_json::Map::new(),
         }
     }

@@ -14,6 +14,10 @@ use std::time::{Duration, Instant};
 /// Iterations before Aitken relaxation starts (plain updates converge the easy steps faster).
 const AITKEN_FROM: usize = 1;
 
+/// Values of a `Commit` acknowledgement before the probes (2D): kinetic energy, momentum,
+/// wall impulse, weight.
+const ACK_VALUES: usize = 7;
+
 /// What the particle process reports at the end of a run.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct ParticleSide {
@@ -43,8 +47,16 @@ pub struct ParticleLink<'a> {
     hints: Vec<u32>,
     outgoing: Vec<f64>,
     incoming: Vec<f64>,
-    /// The last `Commit` acknowledgement: particle kinetic energy, then the particle probes.
-    pub last_ack: Vec<f64>,
+    /// From the last `Commit` acknowledgement: the particles' kinetic energy, J/m.
+    pub kinetic_energy: f64,
+    /// Their momentum, N s/m.
+    pub momentum: Vec2,
+    /// The walls' impulse on them over the step, N s/m.
+    pub wall_impulse: Vec2,
+    /// Their weight, N/m.
+    pub weight: Vec2,
+    /// The particle probes.
+    pub probes: Vec<f64>,
     /// Commits at or after this time ask for a VTK frame of the particles.
     pub next_frame: f64,
     /// Seconds spent in the coupling: waiting for the particle process and the work here.
@@ -105,7 +117,11 @@ impl<'a> ParticleLink<'a> {
             hints: vec![u32::MAX; n],
             outgoing: Vec::new(),
             incoming,
-            last_ack: vec![f64::NAN; 1 + probes],
+            kinetic_energy: 0.0,
+            momentum: Vec2::zeros(),
+            wall_impulse: Vec2::zeros(),
+            weight: Vec2::zeros(),
+            probes: vec![f64::NAN; probes],
             next_frame: f64::INFINITY,
             seconds: 0.0,
             local_seconds: 0.0,
@@ -400,7 +416,20 @@ impl Coupling for ParticleLink<'_> {
             h.flags |= FLAG_FRAME;
         }
         self.call(h, Kind::Ack)?;
-        self.last_ack.clone_from(&self.incoming);
+        let ack = &self.incoming;
+        if ack.len() != ACK_VALUES + self.probes.len() {
+            return Err(coupling_error(format!(
+                "the commit acknowledgement has {} values, expected {}",
+                ack.len(),
+                ACK_VALUES + self.probes.len()
+            )));
+        }
+        self.kinetic_energy = ack[0];
+        self.momentum = Vec2::new(ack[1], ack[2]);
+        self.wall_impulse = Vec2::new(ack[3], ack[4]);
+        self.weight = Vec2::new(ack[5], ack[6]);
+        self.probes.clear();
+        self.probes.extend_from_slice(&ack[ACK_VALUES..]);
         self.committed_x.clone_from(&self.x);
         self.committed_v.clone_from(&self.v);
         Ok(())

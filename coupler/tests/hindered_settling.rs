@@ -24,7 +24,8 @@ fn predicted(n_f: f64, literal: bool) -> f64 {
 
 /// Runs the suspension with `counts` discs per side and `closure`; returns the mean settling
 /// velocity and mean n_f over 0.08–0.18 s (after the start, before the bottom layer lands).
-fn settle(counts: usize, closure: &str) -> (f64, f64) {
+/// (mean settling velocity, mean n_f at the particles, the momentum balance of summary.json).
+fn settle(counts: usize, closure: &str) -> (f64, f64, serde_json::Value) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let spacing = 0.1 / counts as f64;
     let text = std::fs::read_to_string(root.join("cases/suspension.toml"))
@@ -64,9 +65,12 @@ fn settle(counts: usize, closure: &str) -> (f64, f64) {
         .filter(|r: &Vec<f64>| r[0] >= 0.08 - 1e-9)
         .collect();
     let n = rows.len() as f64;
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     (
         -rows.iter().map(|r| r[kv]).sum::<f64>() / n,
         rows.iter().map(|r| r[kn]).sum::<f64>() / n,
+        summary["momentum"].clone(),
     )
 }
 
@@ -74,7 +78,7 @@ fn settle(counts: usize, closure: &str) -> (f64, f64) {
 fn hindered_settling_matches_the_closure_it_uses() {
     for counts in [22, 18] {
         for (closure, literal) in [("consistent", false), ("paper_literal", true)] {
-            let (v, n_f) = settle(counts, closure);
+            let (v, n_f, momentum) = settle(counts, closure);
             let expect = predicted(n_f, literal);
             println!(
                 "{counts}x{counts} discs, {closure}: n_f = {n_f:.4}, settling {v:.5} m/s, closure predicts {expect:.5} ({:+.2}%); single disc {:.5}",
@@ -82,6 +86,21 @@ fn hindered_settling_matches_the_closure_it_uses() {
                 predicted(1.0, false)
             );
             assert!((v / expect - 1.0).abs() < 0.03);
+            // Check 3, momentum: in the closed tank, fluid plus particles change momentum only
+            // by gravity and the walls. What is left, against the particles' weight impulse
+            // (the momentum the coupling passes to the fluid, and the fluid to the floor):
+            let total = momentum["residual_relative_to_particle_weight"]
+                .as_f64()
+                .unwrap();
+            let solves = momentum["residual_without_remesh_relative_to_particle_weight"]
+                .as_f64()
+                .unwrap();
+            println!(
+                "  momentum residual {:.3}% of the particles' weight impulse ({:.3}% without the remeshes)",
+                100.0 * total,
+                100.0 * solves
+            );
+            assert!(total < 0.01, "momentum residual {total}");
         }
     }
 }

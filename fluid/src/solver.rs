@@ -89,6 +89,25 @@ pub struct StepReport {
     pub changes: NodeChanges,
     /// Fluid nodes in no element (flying ballistically).
     pub isolated: usize,
+    /// The fluid's momentum and the forces on it at the end of the step.
+    pub momentum: MomentumBalance,
+    /// The fluid's momentum right after this step's remesh (as `momentum.fluid_momentum`): what
+    /// the remesh changed is this less the end of the step before.
+    pub momentum_after_remesh: Vec2,
+}
+
+/// The fluid's momentum, weight and the walls' force on it at the end of a step, per unit
+/// thickness, for the momentum balance of a run (with particles: of fluid plus particles). The
+/// fluid counts with its own volume, n_f of the mixture's.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MomentumBalance {
+    /// ρ ∫ n_f v dV (lumped: ρ Σ_j n_f,j V_j v_j on the current configuration), N s/m.
+    pub fluid_momentum: Vec2,
+    /// ρ g ∫ n_f dV, N/m.
+    pub fluid_weight: Vec2,
+    /// The walls' force on the fluid: the momentum residual (Eq. 28b) of the wall nodes, whose
+    /// rows are the ones not solved (summed over all nodes, the internal forces cancel), N/m.
+    pub wall_force: Vec2,
 }
 
 /// The factored iteration matrices of one step.
@@ -293,6 +312,7 @@ impl FluidSolver {
         let t0 = Instant::now();
         report.changes = self.remesh();
         report.volume_after_remesh = self.volume();
+        report.momentum_after_remesh = self.fluid_momentum();
         self.times.remesh += t0.elapsed().as_secs_f64();
 
         let mut dt = self.time_step().min(dt_limit);
@@ -304,7 +324,7 @@ impl FluidSolver {
                 t: self.t,
                 dt,
             };
-            let outcome = match self.newton_loop(dt, coupling) {
+            let outcome = match self.newton_loop(dt, coupling, &mut report.momentum) {
                 Ok(r) => self.check_step().map(|()| r),
                 // A diverging iteration is a rejected attempt like a wall crossing: redo the step
                 // with half the time step.
@@ -457,6 +477,7 @@ impl FluidSolver {
         &mut self,
         dt: f64,
         coupling: &mut dyn crate::coupling::Coupling,
+        balance: &mut MomentumBalance,
     ) -> Result<(usize, bool), FluidError> {
         let mat = self.material;
         let params = self.cfg.solver;
@@ -576,7 +597,45 @@ impl FluidSolver {
                 break;
             }
         }
+        *balance = self.momentum_balance(&geo, dt, body_force);
         Ok((k, converged))
+    }
+
+    /// ρ ∫ n_f v dV, lumped on the current configuration.
+    fn fluid_momentum(&self) -> Vec2 {
+        let mut volumes = Vec::new();
+        crate::coupling::node_volumes(&self.nodes, &self.mesh, &mut volumes);
+        let mut p = Vec2::zeros();
+        for (j, &vol) in volumes.iter().enumerate() {
+            p += self.nodes.v[j] * (self.material.density * vol * self.nodes.n_f[j]);
+        }
+        p
+    }
+
+    /// The fluid's momentum and the forces on it at the current iterate.
+    fn momentum_balance(&self, geo: &StepGeometry, dt: f64, body_force: Vec2) -> MomentumBalance {
+        let mut residual = Vec::new();
+        let state = self.iteration_state(body_force, false);
+        assembly::nodal_momentum_residual(
+            &self.mesh,
+            geo,
+            &self.material,
+            dt,
+            &state,
+            &mut residual,
+        );
+        let mut volumes = Vec::new();
+        crate::coupling::node_volumes(&self.nodes, &self.mesh, &mut volumes);
+        let mut b = MomentumBalance::default();
+        for (j, &vol) in volumes.iter().enumerate() {
+            let fluid = vol * self.nodes.n_f[j];
+            b.fluid_momentum += self.nodes.v[j] * (self.material.density * fluid);
+            b.fluid_weight += body_force * fluid;
+            if !self.nodes.is_fluid(j) {
+                b.wall_force += residual[j];
+            }
+        }
+        b
     }
 
     /// Assembles and factors the iteration matrices on the geometry at tⁿ (Remark 5), once per

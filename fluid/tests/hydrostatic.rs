@@ -52,6 +52,29 @@ fn uniform_particle_force_adds_to_the_hydrostatic_gradient() {
 }
 
 #[test]
+fn walls_carry_the_weight_of_water_at_rest() {
+    // The wall nodes' momentum residual is the walls' force on the fluid (summed over all nodes
+    // the internal forces cancel): at rest it carries the weight, ρ g V, and the momentum stays
+    // zero.
+    let (cfg, walls) = common::tank(0.05, 1.0, "[solver]\ndt_max = 0.01");
+    let mut s = FluidSolver::new(cfg, &walls, [0.0, -9.81]).unwrap();
+    let mut last = None;
+    while s.t < 0.2 - 1e-9 {
+        last = Some(s.step(0.2 - s.t).unwrap().momentum);
+    }
+    let b = last.unwrap();
+    let weight = 1000.0 * 9.81 * s.volume();
+    println!(
+        "wall force {:?} N/m against weight {weight:.3} N/m, momentum {:?}",
+        b.wall_force, b.fluid_momentum
+    );
+    assert!((b.fluid_weight.y + weight).abs() < 1e-9 * weight);
+    assert!((b.wall_force.y - weight).abs() < 1e-6 * weight);
+    assert!(b.wall_force.x.abs() < 1e-6 * weight);
+    assert!(b.fluid_momentum.norm() < 1e-6 * weight * 0.01);
+}
+
+#[test]
 fn falling_volume_fraction_makes_the_fluid_expand() {
     // Mass balance (Eq. 8/24): n_f V is conserved, so lowering n_f from 1 to 0.95 over 0.5 s
     // must raise the fluid volume by the factor 1/0.95 (within the FIC and meshing error).

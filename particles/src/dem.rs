@@ -64,6 +64,12 @@ pub struct Dem<S: Space> {
     pub mean_drag: Vec<S::Vector>,
     /// Mean drag coefficient |F_d| / |slip| over the last [`Dem::advance_to`].
     pub mean_beta: Vec<f64>,
+    /// Impulse of the walls on the particles over the last [`Dem::advance_to`], N s (per unit
+    /// thickness in 2D): the trapezoidal sum of the wall contact forces over the sub-steps,
+    /// which is how velocity Verlet applies them. For the momentum balance of a coupled run.
+    pub wall_impulse: S::Vector,
+    /// The wall force of the last force evaluation that `wall_impulse` has counted.
+    wall_force_counted: S::Vector,
     drag_now: Vec<S::Vector>,
     beta_now: Vec<f64>,
     table: PairTable,
@@ -115,6 +121,8 @@ impl<S: Space> Dem<S> {
             forcing: None,
             mean_drag: vec![S::zero(); n],
             mean_beta: vec![0.0; n],
+            wall_impulse: S::zero(),
+            wall_force_counted: S::zero(),
             drag_now: vec![S::zero(); n],
             beta_now: vec![0.0; n],
             table,
@@ -170,15 +178,20 @@ impl<S: Space> Dem<S> {
             self.mean_drag.iter_mut().for_each(|d| *d = S::zero());
             self.mean_beta.iter_mut().for_each(|b| *b = 0.0);
         }
+        self.wall_impulse = S::zero();
+        self.wall_force_counted = self.wall_force_total();
         let threads = rayon::current_num_threads();
         if threads > 1 && self.state.particles.len() >= TEAM_MIN_PARTICLES {
             self.steps_on_team(n, h, span, threads);
+            // The team counted the wall impulse of all steps but the last.
+            self.count_wall_impulse(h);
             self.state.t = t_target;
             self.check_finite()?;
             return Ok(n);
         }
         for k in 0..n {
             self.step(h);
+            self.count_wall_impulse(h);
             if coupled {
                 for (m, &d) in self.mean_drag.iter_mut().zip(&self.drag_now) {
                     *m += d * (h / span);
@@ -193,6 +206,24 @@ impl<S: Space> Dem<S> {
         }
         self.check_finite()?;
         Ok(n)
+    }
+
+    /// Sum of the forces of the touching wall contacts on the particles (current outputs).
+    fn wall_force_total(&self) -> S::Vector {
+        let mut total = S::zero();
+        for (out, &touching) in self.wall_out.iter().zip(&self.wall_touching) {
+            if touching {
+                total += out.force;
+            }
+        }
+        total
+    }
+
+    /// Adds a sub-step of length `h` to `wall_impulse`: ½ h (F_w before + F_w after).
+    fn count_wall_impulse(&mut self, h: f64) {
+        let now = self.wall_force_total();
+        self.wall_impulse += (self.wall_force_counted + now) * (0.5 * h);
+        self.wall_force_counted = now;
     }
 
     /// One velocity-Verlet step of length `h`.

@@ -253,7 +253,9 @@ normal = [0.0, 0.0, 1.0]
 }
 
 /// The thread team (2 threads, a bed of 400 spheres falling onto a plane) gives the same
-/// positions, velocities and contact histories bit for bit as one thread.
+/// positions, velocities, contact histories and wall impulse bit for bit as one thread. And the
+/// wall impulse is what the floor gave: over the last advance, the momentum change less the
+/// gravity impulse (pair forces cancel).
 #[test]
 fn two_threads_give_the_one_thread_result_bit_for_bit() {
     let text = format!(
@@ -281,13 +283,29 @@ normal = [0.0, 0.0, 1.0]
             .unwrap();
         pool.install(|| {
             let mut dem: Dem<Space3> = config(&text).build(&[0.0, 0.0, -9.81]).unwrap();
+            let momentum = |dem: &Dem<Space3>| -> f64 {
+                let p = dem.particles();
+                (0..p.len()).map(|i| p.mass[i] * p.v[i].z).sum()
+            };
+            let mut before = 0.0;
             for k in 1..=30 {
+                before = momentum(&dem);
                 dem.advance_to(k as f64 * 1e-3).unwrap();
             }
+            let weight: f64 = dem.particles().mass.iter().sum::<f64>() * 9.81;
+            let change = momentum(&dem) - before;
+            let wall = dem.wall_impulse.z;
+            assert!(wall > 0.01 * weight * 1e-3, "the floor pushes: {wall}");
+            assert!(
+                (change - (wall - weight * 1e-3)).abs() < 1e-9 * weight * 1e-3,
+                "momentum change {change} against {}",
+                wall - weight * 1e-3
+            );
             (
                 dem.particles().x.clone(),
                 dem.particles().v.clone(),
                 dem.state.neighbours.pair_shear.clone(),
+                dem.wall_impulse,
             )
         })
     };

@@ -350,31 +350,68 @@ pub fn momentum_residual(
         if n.iter().all(|&i| dofs.velocity[i] == NONE) {
             continue;
         }
-        let p_sum: f64 = n.iter().map(|&i| s.p[i]).sum();
-        let current_volume = crate::mesh::signed_area(s.x, e);
-        let scale = current_volume / t.volume;
-        let load: [Vec2; 3] = n.map(|i| s.f_pf[i] / s.n_f[i]);
+        let f = element_momentum_residual(e, t, mat, dt, s);
         for i in 0..3 {
             let ri = dofs.velocity[n[i]];
-            if ri == NONE {
-                continue;
+            if ri != NONE {
+                r[ri as usize] += f[i].x;
+                r[ri as usize + 1] += f[i].y;
             }
-            let mut f = t.gradient_moment(i) * p_sum;
-            f -= s.body_force * (current_volume / 3.0);
-            for j in 0..3 {
-                let dv = s.v[n[j]] - s.v_old[n[j]];
-                f += dv * (mat.density * t.mass(i, j) / dt);
-                f -= load[j] * (t.mass(i, j) * scale);
-                for a in 0..2 {
-                    for b in 0..2 {
-                        f[a] += t.viscous(mat.viscosity, i, j, a, b) * s.v[n[j]][b];
-                    }
-                }
-            }
-            r[ri as usize] += f.x;
-            r[ri as usize + 1] += f.y;
         }
     }
+}
+
+/// The momentum residual of Eq. (28b) at every node, unknown or not, into `out`. At a wall
+/// node it is the force the wall exerts on the fluid there (its reaction): the row of a
+/// prescribed velocity is the one equation not solved, and the wall supplies what balances it.
+/// At a converged iterate it vanishes at the free nodes.
+pub fn nodal_momentum_residual(
+    mesh: &Mesh,
+    geo: &StepGeometry,
+    mat: &Material,
+    dt: f64,
+    s: &IterationState,
+    out: &mut Vec<Vec2>,
+) {
+    out.clear();
+    out.resize(s.v.len(), Vec2::zeros());
+    for (e, t) in mesh.elements.iter().zip(&geo.triangles) {
+        let f = element_momentum_residual(e, t, mat, dt, s);
+        for i in 0..3 {
+            out[e[i] as usize] += f[i];
+        }
+    }
+}
+
+/// One element's part of r̄_m = M0 (v − vⁿ)/Δt + K v + Q p − f_v at its three nodes.
+fn element_momentum_residual(
+    e: &[u32; 3],
+    t: &Triangle,
+    mat: &Material,
+    dt: f64,
+    s: &IterationState,
+) -> [Vec2; 3] {
+    let n = e.map(|i| i as usize);
+    let p_sum: f64 = n.iter().map(|&i| s.p[i]).sum();
+    let current_volume = crate::mesh::signed_area(s.x, e);
+    let scale = current_volume / t.volume;
+    let load: [Vec2; 3] = n.map(|i| s.f_pf[i] / s.n_f[i]);
+    let mut out = [Vec2::zeros(); 3];
+    for (i, f) in out.iter_mut().enumerate() {
+        *f = t.gradient_moment(i) * p_sum;
+        *f -= s.body_force * (current_volume / 3.0);
+        for j in 0..3 {
+            let dv = s.v[n[j]] - s.v_old[n[j]];
+            *f += dv * (mat.density * t.mass(i, j) / dt);
+            *f -= load[j] * (t.mass(i, j) * scale);
+            for a in 0..2 {
+                for b in 0..2 {
+                    f[a] += t.viscous(mat.viscosity, i, j, a, b) * s.v[n[j]][b];
+                }
+            }
+        }
+    }
+    out
 }
 
 /// Right-hand side of Step 3 (Eq. 30a): M1 pⁿ/Δt + Qᵀ v^{k+1} + f_p (Qᵀ v^{k+1} becomes

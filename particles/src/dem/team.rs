@@ -185,7 +185,7 @@ impl<S: Space> Dem<S> {
         let barrier = SpinBarrier::new(threads);
         let max_disp: Vec<AtomicU64> = (0..threads).map(|_| AtomicU64::new(0)).collect();
         let run = |tid: usize| {
-            for _ in 0..n {
+            for step in 0..n {
                 // Phase 1: half kick and drift of own particles.
                 {
                     let (dem, v) = (team.read(), team.views());
@@ -216,6 +216,10 @@ impl<S: Space> Dem<S> {
                 // Thread 0 alone: walls, time, and the lists if outdated.
                 if tid == 0 {
                     let dem = unsafe { team.exclusive() };
+                    // The wall contacts of the step before are still in place: count them.
+                    if step > 0 {
+                        dem.count_wall_impulse(h);
+                    }
                     for (wall, o) in dem.walls.iter_mut().zip(&mut dem.state.wall_offsets) {
                         *o += wall.velocity * h;
                         wall.offset = *o;
