@@ -20,11 +20,11 @@ type Factory = PubSubFactory<ipc::Service, [f64], Header>;
 
 /// How long a waiting side polls for the answer (yielding the core between polls) before it
 /// sleeps on the event. An answer that comes within this time is read at once instead of after
-/// a wake-up, which on this virtual machine cost 0.5–1 ms per round trip: on
-/// `suspension_10k.toml` the exchange went from 3.6% to 2.3% of the run (medians of five). The
-/// particle side waits this short for the fluid's next iteration (about 1 ms of work there), a
+/// a wake-up: the round trip of 100 particles went from 79 to 4 µs (`exchange_benchmark`). The
+/// particle side waits this short for the fluid's next iteration (about 1 ms of work there); a
 /// fluid waiting for a DEM advance polls for the first 2 ms of it and then sleeps, so no side
-/// spins for long.
+/// spins for long. (Polling also around the time the last DEM advance took, having slept until
+/// then, did not lower the exchange share of `suspension_10k.toml` measurably.)
 const POLL_BEFORE_SLEEP: Duration = Duration::from_millis(2);
 
 /// The service names of a run: (fluid → particles, particles → fluid).
