@@ -225,7 +225,9 @@ fn candidate_pairs<S: Space>(p: &Particles<S>, skin: f64) -> (Vec<u32>, Vec<u32>
     loop {
         let mut cells = 1usize;
         for k in 0..d {
-            dims[k] = ((hi[k] - lo[k]) / cell) as usize + 1;
+            // Saturating: a particle flung far away (a diverging run, reported by the caller's
+            // finiteness check) must not wrap the count to zero cells.
+            dims[k] = (((hi[k] - lo[k]) / cell) as usize).saturating_add(1);
             cells = cells.saturating_mul(dims[k]);
         }
         if cells <= 4 * n + 1024 {
@@ -297,6 +299,19 @@ mod tests {
     use crate::particles::Class;
     use crate::space::Space3;
     use nalgebra::Vector3;
+
+    /// A particle flung absurdly far (a diverging run) does not break the grid: the pair of
+    /// touching particles is still found. (The cell count used to wrap to zero and panic.)
+    #[test]
+    fn a_particle_far_away_does_not_break_the_grid() {
+        let mut p = Particles::<Space3>::default();
+        for (id, x) in [(0, 0.0), (1, 0.015), (2, 1e300)] {
+            let at = Vector3::new(x, 0.0, 0.0);
+            p.push(id, at, Vector3::zeros(), 0.01, 1.0, 0, Class::Macroscopic);
+        }
+        let (pi, pj, _) = candidate_pairs(&p, 0.001);
+        assert_eq!((pi, pj), (vec![0], vec![1]));
+    }
 
     /// The grid finds exactly the pairs a brute-force search finds.
     #[test]
