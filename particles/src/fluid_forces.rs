@@ -89,15 +89,29 @@ pub fn di_felice_chi(re: f64) -> f64 {
         // The limit Re → 0: the exponential vanishes.
         return 3.7;
     }
-    let l = 1.5 - re.log10();
+    chi_of_ln(re.ln())
+}
+
+/// χ from ln Re. The drag law evaluates every power through ln Re, computed once: the fluid
+/// forces are most of a coupled DEM sub-step (measured on `suspension_10k.toml`: `pow`, `exp`
+/// and `log10` took two thirds of the DEM's time).
+#[inline]
+fn chi_of_ln(ln_re: f64) -> f64 {
+    let l = 1.5 - ln_re * std::f64::consts::LOG10_E;
     3.7 - 0.65 * (-0.5 * l * l).exp()
 }
 
 /// Drag coefficient of a sphere on its projected area, Schiller & Naumann (1933):
 /// C_d = 24/Re (1 + 0.15 Re^0.687) for Re ≤ 1000, 0.44 above.
 pub fn cd_sphere(re: f64) -> f64 {
+    cd_sphere_of(re, re.ln())
+}
+
+/// [`cd_sphere`] with ln Re given.
+#[inline]
+fn cd_sphere_of(re: f64, ln_re: f64) -> f64 {
     if re <= 1000.0 {
-        24.0 / re * (1.0 + 0.15 * re.powf(0.687))
+        24.0 / re * (1.0 + 0.15 * (0.687 * ln_re).exp())
     } else {
         0.44
     }
@@ -107,7 +121,13 @@ pub fn cd_sphere(re: f64) -> f64 {
 /// width 2r, Sucker & Brauer (1975), valid for 1e-4 < Re < 2e5:
 /// C_d = 1.18 + 6.8 Re^−0.89 + 1.96 Re^−0.5 − 4e−4 Re / (1 + 3.64e−7 Re²).
 pub fn cd_cylinder(re: f64) -> f64 {
-    1.18 + 6.8 * re.powf(-0.89) + 1.96 * re.powf(-0.5) - 4e-4 * re / (1.0 + 3.64e-7 * re * re)
+    cd_cylinder_of(re, re.ln())
+}
+
+/// [`cd_cylinder`] with ln Re given.
+#[inline]
+fn cd_cylinder_of(re: f64, ln_re: f64) -> f64 {
+    1.18 + 6.8 * (-0.89 * ln_re).exp() + 1.96 / re.sqrt() - 4e-4 * re / (1.0 + 3.64e-7 * re * re)
 }
 
 /// What the drag law needs to know about the fluid at the particle centre.
@@ -142,14 +162,23 @@ pub fn drag<const D: usize>(
     let nf = fluid.fraction;
     let superficial = nf * speed;
     let re = fluid.density * 2.0 * radius * superficial / fluid.viscosity;
+    let ln_re = re.ln();
     let (cd, area) = if D == 2 {
-        (cd_cylinder(re), 2.0 * radius)
+        (cd_cylinder_of(re, ln_re), 2.0 * radius)
     } else {
-        (cd_sphere(re), std::f64::consts::PI * radius * radius)
+        (
+            cd_sphere_of(re, ln_re),
+            std::f64::consts::PI * radius * radius,
+        )
     };
-    let chi = di_felice_chi(re);
+    let chi = chi_of_ln(ln_re);
     // f_d0 = ½ ρ_f C_d A |n_f u| n_f u, then the closure's power of n_f.
-    let scale = 0.5 * fluid.density * cd * area * superficial * nf * nf.powf(closure.exponent(chi));
+    let power = if nf == 1.0 {
+        1.0
+    } else {
+        (closure.exponent(chi) * nf.ln()).exp()
+    };
+    let scale = 0.5 * fluid.density * cd * area * superficial * nf * power;
     slip.map(|s| scale * s)
 }
 
