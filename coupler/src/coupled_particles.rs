@@ -37,20 +37,16 @@ pub fn fields_fields(dim: usize) -> usize {
 }
 
 fn state_payload<S: Space>(dem: &Dem<S>, out: &mut Vec<f64>) {
-    out.clear();
-    let p = dem.particles();
-    for i in 0..p.len() {
-        for k in 0..S::DIM {
-            out.push(p.x[i][k]);
+    let (p, d) = (dem.particles(), S::DIM);
+    out.resize(p.len() * state_fields(d), 0.0);
+    for (i, r) in out.chunks_exact_mut(state_fields(d)).enumerate() {
+        for k in 0..d {
+            r[k] = p.x[i][k];
+            r[d + k] = p.v[i][k];
+            r[2 * d + 1 + k] = dem.mean_drag[i][k];
         }
-        for k in 0..S::DIM {
-            out.push(p.v[i][k]);
-        }
-        out.push(p.volume(i));
-        for k in 0..S::DIM {
-            out.push(dem.mean_drag[i][k]);
-        }
-        out.push(dem.mean_beta[i]);
+        r[2 * d] = p.volume(i);
+        r[3 * d + 1] = dem.mean_beta[i];
     }
 }
 

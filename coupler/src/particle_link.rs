@@ -250,17 +250,25 @@ fn read_state(
     v: &mut [Vec2],
     samples: &mut Vec<ParticleSample>,
 ) {
-    samples.clear();
-    for i in 0..x.len() {
-        let r = &data[i * sf..(i + 1) * sf];
-        x[i] = Vec2::new(r[0], r[1]);
-        v[i] = Vec2::new(r[2], r[3]);
-        samples.push(ParticleSample {
-            x: x[i],
+    samples.resize(
+        x.len(),
+        ParticleSample {
+            x: Vec2::zeros(),
+            volume: 0.0,
+            drag: Vec2::zeros(),
+            beta: 0.0,
+        },
+    );
+    let records = data.chunks_exact(sf).zip(x.iter_mut().zip(v.iter_mut()));
+    for ((r, (x, v)), s) in records.zip(samples.iter_mut()) {
+        *x = Vec2::new(r[0], r[1]);
+        *v = Vec2::new(r[2], r[3]);
+        *s = ParticleSample {
+            x: *x,
             volume: r[4],
             drag: Vec2::new(r[5], r[6]),
             beta: r[7],
-        });
+        };
     }
 }
 
