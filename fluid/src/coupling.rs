@@ -334,7 +334,8 @@ pub struct SurfaceSeen {
 
 /// Share of a disc of radius `r` below a flat surface when its centre lies `depth` below it
 /// (negative: above): the area of the segment below the chord over π r². The particle process
-/// scales its fluid forces by the same share (`particles::Space::submerged_fraction`).
+/// scales its fluid forces by the same share (`particles::Space::submerged_fraction`, the same
+/// formula: the two crates do not depend on each other).
 pub fn disc_submerged_fraction(depth: f64, r: f64) -> f64 {
     if depth >= r {
         return 1.0;

@@ -145,7 +145,10 @@ impl Space for Plane {
         if depth <= -r {
             return 0.0;
         }
-        // The segment beyond a chord at |depth| from the centre, over π r².
+        // The segment beyond a chord at |depth| from the centre, over π r². The fluid's
+        // `fluid::coupling::disc_submerged_fraction` is the same formula for the particle volume
+        // it counts in n_f (the two crates do not depend on each other); both are tested on
+        // the same segment.
         let d = depth.abs();
         let segment =
             (r * r * (d / r).acos() - d * (r * r - d * d).sqrt()) / (std::f64::consts::PI * r * r);
