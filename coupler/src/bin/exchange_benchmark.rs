@@ -1,7 +1,7 @@
 //! Round-trip latency of one fluid–particle exchange over iceoryx2 shared memory, between two
-//! processes, for 1e2, 1e4 and 1e6 particles: the fluid end sends a `Fields` message (6 values
-//! per particle in 2D), the particle end answers with a `State` message (8 values per particle, as the coupling's State)
-//! without computing anything. Prints median and 90th percentile in µs.
+//! processes, for 1e2, 1e4 and 1e6 particles: the fluid end sends a `Fields` message, the
+//! particle end answers with a `State` message without computing anything, with as many values
+//! per particle as the 2D coupling sends (8 each way). Prints median and 90th percentile in µs.
 //!
 //! `cargo run --release -p coupler --bin exchange_benchmark [-- --rounds 200]`
 
@@ -10,6 +10,11 @@ use coupler::exchange::{Header, Kind, Side, Transport};
 use std::time::{Duration, Instant};
 
 const SIZES: [usize; 3] = [100, 10_000, 1_000_000];
+
+/// Values per particle out (`Fields`: fluid velocity, ∇p, n_f, the free surface as normal and
+/// offset) and back (`State`), as the 2D coupling sends them.
+const FIELDS: usize = 8;
+const STATE: usize = 8;
 
 fn echo(run_id: &str) -> Result<(), Box<dyn std::error::Error>> {
     let mut end = ShmEnd::open(run_id, Side::Particles, 1 << 20, Duration::from_secs(30))?;
@@ -24,8 +29,8 @@ fn echo(run_id: &str) -> Result<(), Box<dyn std::error::Error>> {
             }
             _ => {
                 let n = h.records as usize;
-                reply.resize(n * 8, 0.5);
-                end.send(Header::new(Kind::State, n, 8), &reply)?;
+                reply.resize(n * STATE, 0.5);
+                end.send(Header::new(Kind::State, n, STATE), &reply)?;
             }
         }
     }
@@ -60,7 +65,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     println!("|---|---|---|---|---|");
     for n in SIZES {
-        let data = vec![0.25; n * 6];
+        let data = vec![0.25; n * FIELDS];
         let rounds = if n >= 1_000_000 {
             rounds.min(50)
         } else {
@@ -69,7 +74,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut times = Vec::with_capacity(rounds);
         for k in 0..rounds + 5 {
             let t0 = Instant::now();
-            end.send(Header::new(Kind::Fields, n, 6), &data)?;
+            end.send(Header::new(Kind::Fields, n, FIELDS), &data)?;
             let h = end.receive(Duration::from_secs(30), &mut buf)?;
             let dt = t0.elapsed().as_secs_f64() * 1e6;
             assert_eq!(h.records as usize, n);
@@ -85,7 +90,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         back[0] += copy[1];
         let memcpy = t0.elapsed().as_secs_f64() * 1e6;
         std::hint::black_box((&copy, &back));
-        let bytes = n * 14 * 8;
+        let bytes = n * (FIELDS + STATE) * 8;
         println!(
             "| {n} | {:.2} MB | {:.1} | {:.1} | {memcpy:.1} |",
             bytes as f64 / 1e6,
