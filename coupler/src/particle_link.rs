@@ -41,6 +41,7 @@ pub struct ParticleLink<'a> {
     v: Vec<Vec2>,
     committed_x: Vec<Vec2>,
     committed_v: Vec<Vec2>,
+    committed_samples: Vec<ParticleSample>,
     f_pf_at_start: Vec<Vec2>,
     samples: Vec<ParticleSample>,
     volumes: Vec<f64>,
@@ -111,6 +112,7 @@ impl<'a> ParticleLink<'a> {
             v: vec![Vec2::zeros(); n],
             committed_x: Vec::new(),
             committed_v: Vec::new(),
+            committed_samples: Vec::new(),
             f_pf_at_start: Vec::new(),
             samples: Vec::with_capacity(n),
             volumes: Vec::new(),
@@ -140,6 +142,7 @@ impl<'a> ParticleLink<'a> {
         me.read_state();
         me.committed_x.clone_from(&me.x);
         me.committed_v.clone_from(&me.v);
+        me.committed_samples.clone_from(&me.samples);
         Ok(me)
     }
 
@@ -312,8 +315,35 @@ impl ParticleLink<'_> {
 }
 
 impl Coupling for ParticleLink<'_> {
-    fn predict(&mut self, it: Iteration, nodes: &mut Nodes) {
+    /// n_f at tⁿ on this step's mesh, from the committed particles: the remesh at the start of
+    /// the step changed the nodes' volumes (and added nodes with interpolated values), so n_f at
+    /// tⁿ as the last step left it is not the particles' fraction on this mesh. Left so, the
+    /// difference would count in D(ln n_f)/Dt as if the particles had moved it within the step:
+    /// a spurious source in the mass balance of about the remesh's jump over Δt (measured on
+    /// `particles_into_water.toml`: a short step to an output time turned it into 2,900 1/s and
+    /// the run blew up). f^pf is redistributed from the committed drag the same way. Then the
+    /// first iterate of n_f continues the last step's rate.
+    fn predict(&mut self, it: Iteration, nodes: &mut Nodes, mesh: &Mesh) -> Result<(), FluidError> {
+        let t0 = Instant::now();
+        let locator = Locator::new(nodes, mesh);
+        let surface = coupling::Surface::new(nodes, mesh);
+        coupling::node_volumes(nodes, mesh, &mut self.volumes);
+        let d = coupling::particles_to_nodes(
+            nodes,
+            mesh,
+            &locator,
+            &surface,
+            &self.committed_samples,
+            &self.volumes,
+            &mut self.hints,
+            self.min_fraction,
+        )?;
+        self.limited += d.limited;
+        nodes.n_f_old.clone_from(&nodes.n_f);
         coupling::predict_fluid_fraction(nodes, it.dt);
+        self.local_seconds += t0.elapsed().as_secs_f64();
+        self.seconds += t0.elapsed().as_secs_f64();
+        Ok(())
     }
 
     fn iterate(
@@ -440,6 +470,7 @@ impl Coupling for ParticleLink<'_> {
         self.probes.extend_from_slice(&ack[ACK_VALUES..]);
         self.committed_x.clone_from(&self.x);
         self.committed_v.clone_from(&self.v);
+        self.committed_samples.clone_from(&self.samples);
         Ok(())
     }
 
@@ -451,6 +482,7 @@ impl Coupling for ParticleLink<'_> {
         self.rollbacks += 1;
         self.x.clone_from(&self.committed_x);
         self.v.clone_from(&self.committed_v);
+        self.samples.clone_from(&self.committed_samples);
         nodes.n_f.clone_from(&nodes.n_f_old);
         if self.f_pf_at_start.len() == nodes.len() {
             nodes.f_pf.clone_from(&self.f_pf_at_start);

@@ -108,9 +108,11 @@ fn killing_either_process_stops_the_run_cleanly() {
 }
 
 /// A light disc (ρ = 500, r = 2 mm) rises to the free surface and floats there: over the
-/// last half second its centre stays within a radius of the local water surface (the waterline
-/// crosses the disc), and no step fails to converge. (It does not come to rest: it bobs, see
-/// validation/README.md.)
+/// last half second the waterline crosses it at every step, i.e. the share of it below the
+/// water at its own position stays strictly between 0 (flown off) and 1 (sunk), and no step
+/// fails to converge. (It does not come to rest: it bobs, see validation/README.md.) The
+/// water's height at the disc's starting x is printed for comparison; the disc drifts by a few
+/// millimetres on a sloshing surface, so that height is not the surface at the disc.
 #[test]
 fn a_light_disc_rises_and_floats_at_the_free_surface() {
     let dir = temp_dir("rising");
@@ -135,20 +137,39 @@ fn a_light_disc_rises_and_floats_at_the_free_surface() {
         .filter(|(p, _)| p.0 >= 1.5)
         .map(|(p, s)| p.1 - s.1)
         .collect();
-    let (lo, hi) = offsets
+    let range = |v: &[f64]| {
+        v.iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            })
+    };
+    let (lo, hi) = range(&offsets);
+    let wet: Vec<f64> = column(&series, "submerged:0")
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
+        .filter(|p| p.0 >= 1.5)
+        .map(|p| p.1)
+        .collect();
+    let (wet_lo, wet_hi) = range(&wet);
+    let drift = range(
+        &column(&series, "particle_x:0")
+            .iter()
+            .filter(|p| p.0 >= 1.5)
+            .map(|p| p.1 - 0.05)
+            .collect::<Vec<f64>>(),
+    );
     println!(
-        "rising disc: at the surface at t = {arrival:.3} s; over 1.5-2 s its centre is {:.2} to {:+.2} mm from the surface",
+        "rising disc: at the surface at t = {arrival:.3} s; over 1.5-2 s {:.1}-{:.1}% of it is under water; its centre is {:.2} to {:+.2} mm from the water's height at x = 0.05 m, from which it drifts {:+.1} to {:+.1} mm",
+        1e2 * wet_lo,
+        1e2 * wet_hi,
         1e3 * lo,
-        1e3 * hi
+        1e3 * hi,
+        1e3 * drift.0,
+        1e3 * drift.1
     );
     assert!(arrival < 1.2);
     assert!(
-        lo > -r && hi < r,
-        "not floating: centre {lo}..{hi} m from the surface"
+        wet_lo > 0.0 && wet_hi < 1.0,
+        "not floating: {wet_lo}..{wet_hi} of it under water"
     );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();

@@ -553,9 +553,17 @@ pub fn predict_fluid_fraction(nodes: &mut Nodes, dt: f64) {
 
 /// The particle side of the coupled step, seen from the fluid (Steps 5–7 of Section 9).
 pub trait Coupling {
-    /// Before the first iteration of a step attempt (`it.k` = 0): the first guess of n_f and
-    /// f^pf. By default they stay as they are (their values at tⁿ, or as a test prescribed them).
-    fn predict(&mut self, _it: Iteration, _nodes: &mut Nodes) {}
+    /// Before the first iteration of a step attempt (`it.k` = 0), on the mesh of this step: n_f
+    /// at tⁿ (`nodes.n_f_old`) and the first guess of n_f and f^pf. By default they stay as
+    /// they are (as the last step left them, or as a test prescribed them).
+    fn predict(
+        &mut self,
+        _it: Iteration,
+        _nodes: &mut Nodes,
+        _mesh: &Mesh,
+    ) -> Result<(), FluidError> {
+        Ok(())
+    }
     /// After Steps 1–4 of an iteration: exchange with the particles and set `nodes.n_f` and
     /// `nodes.f_pf`. Returns the relative change of the exchanged fields since the previous
     /// iteration, which Step 8 requires to be below the velocity tolerance too.

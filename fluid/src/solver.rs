@@ -516,7 +516,8 @@ impl FluidSolver {
                 dt,
             },
             &mut self.nodes,
-        );
+            &self.mesh,
+        )?;
         let mut converged = false;
         let mut k = 0;
         while k < params.max_iterations {

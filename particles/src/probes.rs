@@ -52,6 +52,16 @@ pub enum ParticleProbe {
         #[serde(default)]
         name: Option<String>,
     },
+    /// Share of one particle below the free surface at its own position, as the fluid last
+    /// showed the surface to it (column `submerged:<id>`; NaN in a dry scene): 1 under water, 0
+    /// out of it, in between while the waterline crosses it (a floating particle).
+    Submerged {
+        /// Stable particle id.
+        id: u64,
+        /// Column name.
+        #[serde(default)]
+        name: Option<String>,
+    },
     /// Mean fluid volume fraction n_f at the particles inside the fluid (column
     /// `mean_fluid_fraction`; NaN in a dry scene or with every particle outside the fluid).
     MeanFluidFraction {
@@ -131,6 +141,7 @@ impl ParticleProbe {
             | ParticleProbe::Particle { name, .. }
             | ParticleProbe::ContactTime { name, .. }
             | ParticleProbe::SolidFraction { name, .. }
+            | ParticleProbe::Submerged { name, .. }
             | ParticleProbe::MeanFluidFraction { name }
             | ParticleProbe::MeanVelocity { name, .. } => name,
         };
@@ -145,6 +156,7 @@ impl ParticleProbe {
             }
             ParticleProbe::ContactTime { id, .. } => format!("contact_time:{id}"),
             ParticleProbe::SolidFraction { .. } => "solid_fraction".into(),
+            ParticleProbe::Submerged { id, .. } => format!("submerged:{id}"),
             ParticleProbe::MeanFluidFraction { .. } => "mean_fluid_fraction".into(),
             ParticleProbe::MeanVelocity { axis, .. } => {
                 format!("mean_v{}", ["x", "y", "z"][axis.index()])
@@ -182,7 +194,9 @@ impl ParticleProbe {
     /// The stable id the probe reads, if any.
     pub fn particle_id(&self) -> Option<u64> {
         match self {
-            ParticleProbe::Particle { id, .. } | ParticleProbe::ContactTime { id, .. } => Some(*id),
+            ParticleProbe::Particle { id, .. }
+            | ParticleProbe::ContactTime { id, .. }
+            | ParticleProbe::Submerged { id, .. } => Some(*id),
             _ => None,
         }
     }
@@ -216,6 +230,10 @@ impl ParticleProbe {
                     .sum();
                 solid / box_volume
             }
+            ParticleProbe::Submerged { id, .. } => match (&dem.forcing, p.index_of(*id)) {
+                (Some(f), Some(i)) => f.seen.submerged(i, p.x[i], p.radius[i]),
+                _ => f64::NAN,
+            },
             ParticleProbe::MeanFluidFraction { .. } => match &dem.forcing {
                 Some(f) => {
                     let (sum, n) = (0..p.len())
