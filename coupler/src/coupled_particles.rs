@@ -36,9 +36,8 @@ pub fn fields_fields(dim: usize) -> usize {
     3 * dim + 2
 }
 
-fn state_payload<S: Space>(dem: &Dem<S>, out: &mut Vec<f64>) {
+fn state_payload<S: Space>(dem: &Dem<S>, out: &mut [f64]) {
     let (p, d) = (dem.particles(), S::DIM);
-    out.resize(p.len() * state_fields(d), 0.0);
     for (i, r) in out.chunks_exact_mut(state_fields(d)).enumerate() {
         for k in 0..d {
             r[k] = p.x[i][k];
@@ -113,8 +112,9 @@ pub fn serve<S: Space>(
         let busy = std::time::Instant::now();
         match h.kind() {
             Some(Kind::Begin) => {
-                state_payload(&dem, &mut reply);
-                link.send(Header::new(Kind::State, n, sf), &reply)?;
+                link.send_with(Header::new(Kind::State, n, sf), n * sf, &mut |out| {
+                    state_payload(&dem, out)
+                })?;
             }
             Some(Kind::Fields) => {
                 if h.records as usize != n || h.fields as usize != ff {
@@ -136,11 +136,11 @@ pub fn serve<S: Space>(
                 dem.compute_forces(false);
                 dem_steps += dem.advance_to(h.time + h.dt)?;
                 dem_seconds += t0.elapsed().as_secs_f64();
-                state_payload(&dem, &mut reply);
+                // The State is packed straight into the shared-memory sample.
                 let mut r = Header::new(Kind::State, n, sf);
                 r.step = h.step;
                 r.iteration = h.iteration;
-                link.send(r, &reply)?;
+                link.send_with(r, n * sf, &mut |out| state_payload(&dem, out))?;
                 busy_seconds += busy.elapsed().as_secs_f64();
             }
             Some(Kind::Commit) => {

@@ -4,7 +4,7 @@ use coupler::exchange::{local, shm::ShmEnd, Header, Kind, Side, Transport};
 use std::time::Duration;
 
 /// The fluid end sends messages of growing size; the particle end answers each with the
-/// payload transformed; both check every value bit for bit.
+/// payload transformed, written in place (`send_with`); both check every value bit for bit.
 fn ping_pong<P: Transport>(
     mut fluid: impl Transport,
     particles: impl FnOnce() -> P + Send + 'static,
@@ -21,10 +21,15 @@ fn ping_pong<P: Transport>(
                 particles.send(Header::new(Kind::Ack, 0, 0), &[]).unwrap();
                 return;
             }
-            let reply: Vec<f64> = buf.iter().map(|v| -v).collect();
             let mut r = Header::new(Kind::State, h.records as usize, h.fields as usize);
             r.step = h.step;
-            particles.send(r, &reply).unwrap();
+            particles
+                .send_with(r, buf.len(), &mut |out| {
+                    for (o, v) in out.iter_mut().zip(&buf) {
+                        *o = -v;
+                    }
+                })
+                .unwrap();
         }
     });
     let mut buf = Vec::new();

@@ -70,6 +70,18 @@ impl Side {
 pub trait Transport {
     /// Sends a message; the transport sets `sequence` and `checksum`.
     fn send(&mut self, header: Header, payload: &[f64]) -> Result<(), ExchangeError>;
+    /// Sends a message of `len` values that `fill` writes where they go (into shared memory,
+    /// without a copy); the transport sets `sequence` and `checksum`.
+    fn send_with(
+        &mut self,
+        header: Header,
+        len: usize,
+        fill: &mut dyn FnMut(&mut [f64]),
+    ) -> Result<(), ExchangeError> {
+        let mut payload = vec![0.0; len];
+        fill(&mut payload);
+        self.send(header, &payload)
+    }
     /// Waits at most `timeout` for the next message and hands its checked payload to `read`
     /// where it lies (in shared memory, without a copy).
     fn receive_with(

@@ -136,9 +136,9 @@ impl ShmEnd {
     }
 }
 
-impl Transport for ShmEnd {
-    fn send(&mut self, header: Header, payload: &[f64]) -> Result<(), ExchangeError> {
-        // A sample sent before the peer subscribed is lost: wait for the subscription.
+impl ShmEnd {
+    /// A sample sent before the peer subscribed is lost: waits for the subscription.
+    fn wait_for_subscriber(&mut self) -> Result<(), ExchangeError> {
         let start = Instant::now();
         while self.outgoing.dynamic_config().number_of_subscribers() == 0 {
             if self.peer_seen {
@@ -154,6 +154,13 @@ impl Transport for ShmEnd {
             std::thread::sleep(Duration::from_micros(200));
         }
         self.peer_seen = true;
+        Ok(())
+    }
+}
+
+impl Transport for ShmEnd {
+    fn send(&mut self, header: Header, payload: &[f64]) -> Result<(), ExchangeError> {
+        self.wait_for_subscriber()?;
         let mut sample = self
             .publisher
             .loan_slice_uninit(payload.len())
@@ -162,6 +169,25 @@ impl Transport for ShmEnd {
         *sample.user_header_mut() = self.seq.stamp(header, checksum);
         // SAFETY: `copy_with_checksum` wrote every value of the payload.
         let sample = unsafe { sample.assume_init() };
+        sample.send().map_err(ipc("sending"))?;
+        self.notifier.notify().map_err(ipc("notifying"))?;
+        Ok(())
+    }
+
+    fn send_with(
+        &mut self,
+        header: Header,
+        len: usize,
+        fill: &mut dyn FnMut(&mut [f64]),
+    ) -> Result<(), ExchangeError> {
+        self.wait_for_subscriber()?;
+        let mut sample = self
+            .publisher
+            .loan_slice(len)
+            .map_err(ipc("loaning a sample"))?;
+        fill(sample.payload_mut());
+        let checksum = protocol::checksum(sample.payload());
+        *sample.user_header_mut() = self.seq.stamp(header, checksum);
         sample.send().map_err(ipc("sending"))?;
         self.notifier.notify().map_err(ipc("notifying"))?;
         Ok(())
