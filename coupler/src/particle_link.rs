@@ -147,31 +147,50 @@ impl<'a> ParticleLink<'a> {
     }
 
     /// Sets n_f (and its value at tⁿ, so D n_f/Dt starts at zero) from the particles at t = 0:
-    /// the particles are in the fluid from the start, not arriving in the first step.
+    /// the particles are in the fluid from the start, not arriving in the first step. (They
+    /// have not advanced yet, so the drag they report is zero.)
     pub fn initialize(&mut self, nodes: &mut Nodes, mesh: &Mesh) -> Result<(), FluidError> {
+        self.fraction_at_committed(nodes, mesh)
+    }
+
+    /// n_f, f^pf and the drag tangent per node (Eqs. 2 and 18) from the committed particles on
+    /// the current mesh, and n_f at tⁿ from them.
+    fn fraction_at_committed(&mut self, nodes: &mut Nodes, mesh: &Mesh) -> Result<(), FluidError> {
         let locator = Locator::new(nodes, mesh);
+        let surface = coupling::Surface::new(nodes, mesh);
+        self.distribute(nodes, mesh, &locator, &surface, true)?;
+        nodes.n_f_old.clone_from(&nodes.n_f);
+        Ok(())
+    }
+
+    /// Eqs. 2 and 18 on the current configuration, from the committed particles or from those
+    /// of the last iteration.
+    fn distribute(
+        &mut self,
+        nodes: &mut Nodes,
+        mesh: &Mesh,
+        locator: &Locator,
+        surface: &coupling::Surface,
+        committed: bool,
+    ) -> Result<(), FluidError> {
         coupling::node_volumes(nodes, mesh, &mut self.volumes);
-        let at_rest: Vec<ParticleSample> = self
-            .samples
-            .iter()
-            .map(|s| ParticleSample {
-                drag: Vec2::zeros(),
-                ..*s
-            })
-            .collect();
+        let samples = if committed {
+            &self.committed_samples
+        } else {
+            &self.samples
+        };
         let d = coupling::particles_to_nodes(
             nodes,
             mesh,
-            &locator,
-            &coupling::Surface::new(nodes, mesh),
-            &at_rest,
+            locator,
+            surface,
+            samples,
             &self.volumes,
             &mut self.hints,
             self.min_fraction,
         )?;
         self.outside = d.outside;
         self.limited += d.limited;
-        nodes.n_f_old.clone_from(&nodes.n_f);
         Ok(())
     }
 
@@ -325,21 +344,7 @@ impl Coupling for ParticleLink<'_> {
     /// first iterate of n_f continues the last step's rate.
     fn predict(&mut self, it: Iteration, nodes: &mut Nodes, mesh: &Mesh) -> Result<(), FluidError> {
         let t0 = Instant::now();
-        let locator = Locator::new(nodes, mesh);
-        let surface = coupling::Surface::new(nodes, mesh);
-        coupling::node_volumes(nodes, mesh, &mut self.volumes);
-        let d = coupling::particles_to_nodes(
-            nodes,
-            mesh,
-            &locator,
-            &surface,
-            &self.committed_samples,
-            &self.volumes,
-            &mut self.hints,
-            self.min_fraction,
-        )?;
-        self.limited += d.limited;
-        nodes.n_f_old.clone_from(&nodes.n_f);
+        self.fraction_at_committed(nodes, mesh)?;
         coupling::predict_fluid_fraction(nodes, it.dt);
         self.local_seconds += t0.elapsed().as_secs_f64();
         self.seconds += t0.elapsed().as_secs_f64();
@@ -408,19 +413,7 @@ impl Coupling for ParticleLink<'_> {
         self.call(h, Kind::State)?;
         let t1 = Instant::now();
         // Eq. 2 and Eq. 18 on the configuration of this iteration.
-        coupling::node_volumes(nodes, mesh, &mut self.volumes);
-        let d = coupling::particles_to_nodes(
-            nodes,
-            mesh,
-            &locator,
-            &surface,
-            &self.samples,
-            &self.volumes,
-            &mut self.hints,
-            self.min_fraction,
-        )?;
-        self.outside = d.outside;
-        self.limited += d.limited;
+        self.distribute(nodes, mesh, &locator, &surface, false)?;
         // Change of the exchanged fields over this iteration, measured before relaxation (the
         // raw fixed-point residual: relaxation must not make a step look converged) (Step 8
         // with the coupling):

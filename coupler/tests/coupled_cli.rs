@@ -18,16 +18,9 @@ fn settling_disc(end: f64) -> String {
         .replace("end = 1.0", &format!("end = {end}"))
 }
 
-/// The Sucker–Brauer terminal velocity of the case's disc: (ρ_p − ρ_f) g π r² = ½ ρ_f C_d 2r u².
+/// The Sucker–Brauer terminal velocity of the case's disc.
 fn correlation_terminal_velocity() -> f64 {
-    let (r, rho_p, rho_f, mu, g) = (0.001, 2500.0, 1000.0, 1e-3, 9.81);
-    let mut u: f64 = 0.1;
-    for _ in 0..100 {
-        let re = rho_f * u * 2.0 * r / mu;
-        let cd = particles::fluid_forces::cd_cylinder(re);
-        u = ((rho_p - rho_f) * g * std::f64::consts::PI * r / (rho_f * cd)).sqrt();
-    }
-    u
+    particles::fluid_forces::disc_terminal_velocity(0.001, 2500.0, 1000.0, 1e-3, 9.81)
 }
 
 fn column(series: &str, name: &str) -> Vec<(f64, f64)> {

@@ -130,6 +130,20 @@ fn cd_cylinder_of(re: f64, ln_re: f64) -> f64 {
     1.18 + 6.8 * (-0.89 * ln_re).exp() + 1.96 / re.sqrt() - 4e-4 * re / (1.0 + 3.64e-7 * re * re)
 }
 
+/// Terminal velocity of a single disc (2D, per unit length) of radius `r` and density `rho_p`
+/// settling in fluid of density `rho_f` and viscosity `mu` under gravity `g`, by the
+/// Sucker–Brauer drag on its projected width: (ρ_p − ρ_f) g π r² = ½ ρ_f C_d(Re) 2r u², solved
+/// by fixed-point iteration (the reference the coupled single-disc checks compare with).
+pub fn disc_terminal_velocity(r: f64, rho_p: f64, rho_f: f64, mu: f64, g: f64) -> f64 {
+    let mut u: f64 = 0.1;
+    for _ in 0..100 {
+        let re = rho_f * u * 2.0 * r / mu;
+        let cd = cd_cylinder(re);
+        u = ((rho_p - rho_f) * g * std::f64::consts::PI * r / (rho_f * cd)).sqrt();
+    }
+    u
+}
+
 /// What the drag law needs to know about the fluid at the particle centre.
 #[derive(Debug, Clone, Copy)]
 pub struct FluidAtParticle<const D: usize> {

@@ -215,10 +215,10 @@ closed = true
     );
 }
 
-/// Save, run, restore, run again: the second run is bit-identical, contact histories included.
-#[test]
-fn rollback_repeats_a_run_bit_for_bit() {
-    let text = format!(
+/// Glass spheres on a lattice of `counts` (jittered by `seed`) just above a floor plane, Hertz.
+fn spheres_on_a_plane(counts: [usize; 3], seed: u64) -> String {
+    let [a, b, c] = counts;
+    format!(
         r#"
 contact = {{ model = "hertz" }}
 dt = 1e-5
@@ -226,16 +226,22 @@ dt = 1e-5
 [[lattice]]
 first = [0.0025, 0.0025, 0.003]
 spacing = 0.0046
-counts = [4, 4, 4]
+counts = [{a}, {b}, {c}]
 radius = 0.002
 jitter = [0.0002, 0.0002, 0.0]
-seed = 3
+seed = {seed}
 [[walls]]
 kind = "plane"
 point = [0.0, 0.0, 0.0]
 normal = [0.0, 0.0, 1.0]
 "#
-    );
+    )
+}
+
+/// Save, run, restore, run again: the second run is bit-identical, contact histories included.
+#[test]
+fn rollback_repeats_a_run_bit_for_bit() {
+    let text = spheres_on_a_plane([4, 4, 4], 3);
     let mut dem: Dem<Space3> = config(&text).build(&[0.0, 0.0, -9.81]).unwrap();
     dem.advance_to(0.02).unwrap();
     let saved = dem.save();
@@ -258,24 +264,7 @@ normal = [0.0, 0.0, 1.0]
 /// gravity impulse (pair forces cancel).
 #[test]
 fn two_threads_give_the_one_thread_result_bit_for_bit() {
-    let text = format!(
-        r#"
-contact = {{ model = "hertz" }}
-dt = 1e-5
-{GLASS}
-[[lattice]]
-first = [0.0025, 0.0025, 0.003]
-spacing = 0.0046
-counts = [10, 10, 4]
-radius = 0.002
-jitter = [0.0002, 0.0002, 0.0]
-seed = 9
-[[walls]]
-kind = "plane"
-point = [0.0, 0.0, 0.0]
-normal = [0.0, 0.0, 1.0]
-"#
-    );
+    let text = spheres_on_a_plane([10, 10, 4], 9);
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)

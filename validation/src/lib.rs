@@ -100,6 +100,18 @@ pub fn linear_fit(pts: &[(f64, f64)]) -> (f64, f64) {
     (my - b * mx, b)
 }
 
+/// The `coupler` binary next to the running benchmark (built by `cargo build --release`).
+pub fn coupler_binary() -> Result<std::path::PathBuf> {
+    let coupler = std::env::current_exe()?.with_file_name("coupler");
+    if !coupler.exists() {
+        anyhow::bail!(
+            "{} not found: run `cargo build --release` first",
+            coupler.display()
+        );
+    }
+    Ok(coupler)
+}
+
 /// The workspace root (for reference data and scenes).
 pub fn workspace_root() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")

@@ -26,24 +26,12 @@ struct Args {
 
 /// The correlation's terminal velocity of the case's disc.
 fn correlation() -> f64 {
-    let (r, rho_p, rho_f, mu, g) = (0.001, 2500.0, 1000.0, 1e-3, 9.81);
-    let mut u: f64 = 0.1;
-    for _ in 0..100 {
-        let cd = particles::fluid_forces::cd_cylinder(rho_f * u * 2.0 * r / mu);
-        u = ((rho_p - rho_f) * g * std::f64::consts::PI * r / (rho_f * cd)).sqrt();
-    }
-    u
+    particles::fluid_forces::disc_terminal_velocity(0.001, 2500.0, 1000.0, 1e-3, 9.81)
 }
 
 fn main() -> Result<()> {
     let args = Args::parse();
-    let coupler = std::env::current_exe()?.with_file_name("coupler");
-    if !coupler.exists() {
-        bail!(
-            "{} not found: run `cargo build --release` first",
-            coupler.display()
-        );
-    }
+    let coupler = validation::coupler_binary()?;
     std::fs::create_dir_all(&args.out)?;
     let base = std::fs::read_to_string(workspace_root().join("cases/settling_disc.toml"))?;
     let u_ref = correlation();

@@ -7,7 +7,7 @@
 //!     [--resolutions 20,40,80] [--cfl 1,0.5] [--t-end 0.4] [--out out/work_precision]`
 //! Writes `work_precision.csv`, `work_precision_front.png` and `work_precision_volume.png`.
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use clap::Parser;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -43,13 +43,7 @@ fn main() -> Result<()> {
     let args = Args::parse();
     let a = 0.146;
     let root = workspace_root();
-    let coupler = std::env::current_exe()?.with_file_name("coupler");
-    if !coupler.exists() {
-        bail!(
-            "{} not found: run `cargo build --release` first",
-            coupler.display()
-        );
-    }
+    let coupler = validation::coupler_binary()?;
     std::fs::create_dir_all(&args.out)?;
     let base: toml::Table =
         toml::from_str(&std::fs::read_to_string(root.join("cases/dam_break.toml"))?)?;
