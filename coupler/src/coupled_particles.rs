@@ -11,42 +11,120 @@
 //!   the fluid's `series.csv` row.
 //! - `Rollback`: back to tⁿ. `Shutdown`: done.
 //!
-//! `State` records, per particle: x (D values), v (D), volume, mean drag over the step (D),
-//! mean drag coefficient |F_d|/|slip|.
-//! `Fields` records: fluid velocity (D), ∇p (D), n_f, then the free surface near the particle as
-//! a half-plane: outward normal (D) and offset (a point x lies `offset − normal·x` below the
-//! surface; normal 0 and offset +∞ in the fluid, −∞ out of its reach).
+//! `State` records, per particle: x (D values), v (D), mean drag over the step (D), mean drag
+//! coefficient |F_d|/|slip|. The `State` answering `Begin` has the particle's volume as one more,
+//! last value; volumes do not change, so they are not sent again.
+//!
+//! `Fields` carries only what the scene's drag closure reads ([`FieldsLayout`]). Records, per
+//! particle: fluid velocity (D), n_f, and ∇p (D) if the buoyancy is Ω ∇p. Then, in the tail,
+//! one record per particle that the free surface concerns: the particle's index, and the
+//! surface as a half-plane, outward normal (D) and offset (a point x lies `offset − normal·x`
+//! below the surface; −∞: out of the fluid's reach). A particle without a tail record is in
+//! the fluid, away from its surface (offset +∞). Most particles are: in `suspension_10k.toml`
+//! the tail is empty and a `Fields` message has 5 values per particle instead of 8.
 
 use crate::exchange::protocol::FLAG_FRAME;
-use crate::exchange::{ExchangeError, Header, Kind, Transport};
+use crate::exchange::{ExchangeError, Header, Kind, PayloadWriter, Transport};
 use crate::scene::Scene;
 use anyhow::{bail, Context, Result};
-use particles::fluid_forces::FluidForcing;
+use particles::fluid_forces::{Buoyancy, DragClosure, FluidForcing, FluidSeen};
 use particles::{Dem, Space};
 use std::path::Path;
 use std::time::Duration;
 
 /// Values per particle in a `State` message.
 pub fn state_fields(dim: usize) -> usize {
-    3 * dim + 2
+    3 * dim + 1
 }
 
-/// Values per particle in a `Fields` message.
-pub fn fields_fields(dim: usize) -> usize {
-    3 * dim + 2
+/// Values per particle in the `State` answering `Begin`: [`state_fields`] and the volume.
+pub fn begin_state_fields(dim: usize) -> usize {
+    state_fields(dim) + 1
 }
 
-fn state_payload<S: Space>(dem: &Dem<S>, out: &mut [f64]) {
+/// What a `Fields` message carries (module documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FieldsLayout {
+    /// 2 or 3.
+    pub dim: usize,
+    /// Whether ∇p is sent (the closure's buoyancy is Ω ∇p).
+    pub grad_p: bool,
+}
+
+impl FieldsLayout {
+    /// The layout for a scene of dimension `dim` whose particles use `closure`.
+    pub fn new(dim: usize, closure: DragClosure) -> FieldsLayout {
+        FieldsLayout {
+            dim,
+            grad_p: closure.buoyancy() == Buoyancy::PressureGradient,
+        }
+    }
+
+    /// Values per particle record.
+    pub fn fields(&self) -> usize {
+        self.dim + 1 + if self.grad_p { self.dim } else { 0 }
+    }
+
+    /// Values per free-surface record of the tail: index, normal (D), offset.
+    pub fn surface_record(&self) -> usize {
+        self.dim + 2
+    }
+}
+
+/// Packs the particles' `State`, with volumes if `volumes` (the answer to `Begin`).
+fn state_payload<S: Space>(dem: &Dem<S>, volumes: bool, out: &mut PayloadWriter) {
     let (p, d) = (dem.particles(), S::DIM);
-    for (i, r) in out.chunks_exact_mut(state_fields(d)).enumerate() {
+    let mut r = [0.0; 11];
+    let sf = state_fields(d) + usize::from(volumes);
+    for i in 0..p.len() {
         for k in 0..d {
             r[k] = p.x[i][k];
             r[d + k] = p.v[i][k];
-            r[2 * d + 1 + k] = dem.mean_drag[i][k];
+            r[2 * d + k] = dem.mean_drag[i][k];
         }
-        r[2 * d] = p.volume(i);
-        r[3 * d + 1] = dem.mean_beta[i];
+        r[3 * d] = dem.mean_beta[i];
+        r[3 * d + 1] = p.volume(i);
+        out.extend(&r[..sf]);
     }
+}
+
+/// Reads a `Fields` payload of `n` records in `layout` into what the DEM holds during a step.
+/// A malformed tail is an error (a particle index that is not one).
+fn read_fields<S: Space>(
+    layout: FieldsLayout,
+    n: usize,
+    data: &[f64],
+    seen: &mut FluidSeen<S>,
+) -> Result<(), ExchangeError> {
+    let (d, ff, sr) = (S::DIM, layout.fields(), layout.surface_record());
+    let vector = |c: &[f64]| S::from_slice(c).expect("D components");
+    let (records, tail) = data.split_at(n * ff);
+    for (i, r) in records.chunks_exact(ff).enumerate() {
+        seen.velocity[i] = vector(&r[..d]);
+        seen.fraction[i] = r[d];
+        if layout.grad_p {
+            seen.grad_p[i] = vector(&r[d + 1..2 * d + 1]);
+        }
+    }
+    seen.surface_offset.fill(f64::INFINITY);
+    if tail.len() % sr != 0 {
+        return Err(ExchangeError::Protocol(format!(
+            "the free-surface tail of Fields has {} values, not a multiple of {sr}",
+            tail.len()
+        )));
+    }
+    for r in tail.chunks_exact(sr) {
+        let i = r[0] as usize;
+        if r[0] != i as f64 || i >= n {
+            return Err(ExchangeError::Protocol(format!(
+                "a free-surface record of Fields names particle {}, of {n}",
+                r[0]
+            )));
+        }
+        seen.surface_normal[i] = vector(&r[1..1 + d]);
+        seen.surface_offset[i] = r[1 + d];
+    }
+    Ok(())
 }
 
 /// Serves the fluid process over `link` until `Shutdown`; writes `particles.pvd` and its
@@ -82,7 +160,8 @@ pub fn serve<S: Space>(
         Ok(())
     };
     write_frame(&dem)?;
-    let (d, sf, ff) = (S::DIM, state_fields(S::DIM), fields_fields(S::DIM));
+    let layout = FieldsLayout::new(S::DIM, cfg.drag);
+    let (d, sf, ff) = (S::DIM, state_fields(S::DIM), layout.fields());
     let mut reply = Vec::new();
     let (mut dem_seconds, mut dem_steps) = (0.0, 0usize);
     // Time spent handling messages (DEM work included), for the exchange accounting.
@@ -92,35 +171,35 @@ pub fn serve<S: Space>(
     loop {
         // Fields are read where they lie; other messages carry no payload we need.
         let forcing = dem.forcing.as_mut().expect("set above");
+        let mut read = Ok(());
         let h = link.receive_with(timeout, &mut |h, data| {
             if h.kind() == Some(Kind::Fields) && h.records as usize == n && h.fields as usize == ff
             {
-                for i in 0..n {
-                    let r = &data[i * ff..(i + 1) * ff];
-                    for k in 0..d {
-                        forcing.seen.velocity[i][k] = r[k];
-                        forcing.seen.grad_p[i][k] = r[d + k];
-                    }
-                    forcing.seen.fraction[i] = r[2 * d];
-                    for k in 0..d {
-                        forcing.seen.surface_normal[i][k] = r[2 * d + 1 + k];
-                    }
-                    forcing.seen.surface_offset[i] = r[3 * d + 1];
-                }
+                read = read_fields(layout, n, data, &mut forcing.seen);
             }
         })?;
+        read?;
         let busy = std::time::Instant::now();
         match h.kind() {
             Some(Kind::Begin) => {
-                link.send_with(Header::new(Kind::State, n, sf), n * sf, &mut |out| {
-                    state_payload(&dem, out)
+                let bf = begin_state_fields(S::DIM);
+                link.send_with(Header::new(Kind::State, n, bf), n * bf, &mut |out| {
+                    state_payload(&dem, true, out)
                 })?;
             }
             Some(Kind::Fields) => {
                 if h.records as usize != n || h.fields as usize != ff {
                     bail!(ExchangeError::Protocol(format!(
-                        "Fields for {} particles × {} values, expected {n} × {ff}",
-                        h.records, h.fields
+                        "Fields for {} particles × {} values, expected {n} × {ff} (the scene's \
+                         drag closure {:?} reads {})",
+                        h.records,
+                        h.fields,
+                        cfg.drag,
+                        if layout.grad_p {
+                            "the fluid velocity, n_f and ∇p"
+                        } else {
+                            "the fluid velocity and n_f"
+                        }
                     )));
                 }
                 if (h.time - committed.t).abs() > 1e-9 * h.time.abs().max(1.0) {
@@ -140,7 +219,7 @@ pub fn serve<S: Space>(
                 let mut r = Header::new(Kind::State, n, sf);
                 r.step = h.step;
                 r.iteration = h.iteration;
-                link.send_with(r, n * sf, &mut |out| state_payload(&dem, out))?;
+                link.send_with(r, n * sf, &mut |out| state_payload(&dem, false, out))?;
                 busy_seconds += busy.elapsed().as_secs_f64();
             }
             Some(Kind::Commit) => {
@@ -191,5 +270,47 @@ pub fn serve<S: Space>(
                 "the particle process cannot handle {other:?}"
             ))),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{read_fields, FieldsLayout};
+    use particles::fluid_forces::{DragClosure, FluidForcing};
+    use particles::{Plane, Space};
+
+    /// The records fill velocity, n_f and ∇p; a tail record sets one particle's surface; the
+    /// others are in the fluid; a tail record naming no particle is an error.
+    #[test]
+    fn fields_records_and_surface_tail() {
+        let layout = FieldsLayout::new(2, DragClosure::Consistent);
+        assert_eq!((layout.fields(), layout.surface_record()), (5, 4));
+        assert_eq!(FieldsLayout::new(2, DragClosure::Archimedes).fields(), 3);
+        let mut forcing = FluidForcing::<Plane>::new(DragClosure::Consistent, 1e3, 1e-3, 3);
+        forcing.seen.surface_offset[2] = 7.0; // left from an earlier message
+        let mut data = vec![
+            1.0, 2.0, 0.9, 30.0, 40.0, // particle 0
+            3.0, 4.0, 0.8, 50.0, 60.0, // particle 1
+            5.0, 6.0, 1.0, 70.0, 80.0, // particle 2
+        ];
+        data.extend([1.0, 0.0, 1.0, 0.25]); // particle 1 near the surface
+        read_fields(layout, 3, &data, &mut forcing.seen).unwrap();
+        let seen = &forcing.seen;
+        let v = |c: [f64; 2]| <Plane as Space>::from_slice(&c).unwrap();
+        assert_eq!(seen.velocity[1], v([3.0, 4.0]));
+        assert_eq!(seen.grad_p[2], v([70.0, 80.0]));
+        assert_eq!(seen.fraction[0], 0.9);
+        assert_eq!(seen.surface_normal[1], v([0.0, 1.0]));
+        assert_eq!(seen.surface_offset[1], 0.25);
+        assert_eq!(seen.surface_offset[0], f64::INFINITY);
+        assert_eq!(seen.surface_offset[2], f64::INFINITY);
+        for bad in [3.0, 0.5, -1.0] {
+            let mut d = data.clone();
+            d[15] = bad;
+            let err = read_fields(layout, 3, &d, &mut forcing.seen).unwrap_err();
+            assert!(err.to_string().contains("names particle"), "{err}");
+        }
+        let err = read_fields(layout, 3, &data[..18], &mut forcing.seen).unwrap_err();
+        assert!(err.to_string().contains("not a multiple of 4"), "{err}");
     }
 }

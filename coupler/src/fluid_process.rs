@@ -2,6 +2,7 @@
 //! and reports progress to the supervising coupler on standard output, one line per step:
 //! `progress <t> <step> <dt> <iterations>`, then `done`.
 
+use crate::coupled_particles::FieldsLayout;
 use crate::exchange::Transport;
 use crate::output::{
     self, CouplingStats, IterationStats, MomentumStats, PhaseSeconds, Row, Series, SolverStats,
@@ -77,8 +78,11 @@ fn run_inner(
     let force_scale = 0.01 * solver.material.density * solver.gravity.norm().max(1e-12);
     let mut link = match link {
         Some(t) => Some(
-            ParticleLink::begin(t, timeout, force_scale, particle_probes)
-                .context("starting the exchange with the particle process")?,
+            ParticleLink::begin(t, timeout, force_scale, particle_probes, {
+                let drag = scene.particles.as_ref().map(|p| p.drag).unwrap_or_default();
+                FieldsLayout::new(2, drag)
+            })
+            .context("starting the exchange with the particle process")?,
         ),
         None => None,
     };

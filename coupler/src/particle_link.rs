@@ -2,7 +2,7 @@
 //! [`fluid::coupling::Coupling`] hook by talking to the particle process (see
 //! `coupled_particles.rs` for the other side and the record layouts).
 
-use crate::coupled_particles::{fields_fields, state_fields};
+use crate::coupled_particles::{begin_state_fields, state_fields, FieldsLayout};
 use crate::exchange::protocol::FLAG_FRAME;
 use crate::exchange::{ExchangeError, Header, Kind, Transport};
 use fluid::coupling::{self, Coupling, Iteration, Locator, ParticleSample};
@@ -45,8 +45,14 @@ pub struct ParticleLink<'a> {
     f_pf_at_start: Vec<Vec2>,
     samples: Vec<ParticleSample>,
     volumes: Vec<f64>,
+    /// Each particle's volume (sent once, with the answer to `Begin`).
+    particle_volumes: Vec<f64>,
+    /// What `Fields` carries for the scene's drag closure.
+    layout: FieldsLayout,
     hints: Vec<u32>,
     outgoing: Vec<f64>,
+    /// The free-surface records of `Fields` (its tail), gathered apart from the records.
+    surface_tail: Vec<f64>,
     incoming: Vec<f64>,
     /// From the last `Commit` acknowledgement: the particles' kinetic energy, J/m.
     pub kinetic_energy: f64,
@@ -79,6 +85,8 @@ pub struct ParticleLink<'a> {
     residual_scratch: Vec<f64>,
     omega: f64,
     grad_p: Vec<Vec2>,
+    /// Wall seconds the last `Fields` took to be answered, per second of its Δt.
+    advance_rate: Option<f64>,
 }
 
 fn coupling_error(e: impl std::fmt::Display) -> FluidError {
@@ -86,17 +94,20 @@ fn coupling_error(e: impl std::fmt::Display) -> FluidError {
 }
 
 impl<'a> ParticleLink<'a> {
-    /// Opens the exchange: sends `Begin` and reads the particles at t = 0.
+    /// Opens the exchange: sends `Begin` and reads the particles at t = 0. `layout` is what
+    /// `Fields` carries for the particles' drag closure.
     pub fn begin(
         link: &'a mut dyn Transport,
         timeout: Duration,
         force_scale: f64,
         probes: usize,
+        layout: FieldsLayout,
     ) -> Result<ParticleLink<'a>, ExchangeError> {
         link.send(Header::new(Kind::Begin, 0, 0), &[])?;
         let mut incoming = Vec::new();
         let h = link.receive(timeout, &mut incoming)?;
-        if h.kind() != Some(Kind::State) || h.fields as usize != state_fields(2) {
+        let bf = begin_state_fields(2);
+        if h.kind() != Some(Kind::State) || h.fields as usize != bf || h.tail != 0 {
             return Err(ExchangeError::Protocol(format!(
                 "expected the particles' State after Begin, got {:?} with {} values per record",
                 h.kind(),
@@ -104,6 +115,7 @@ impl<'a> ParticleLink<'a> {
             )));
         }
         let n = h.records as usize;
+        let particle_volumes = incoming.chunks_exact(bf).map(|r| r[bf - 1]).collect();
         let mut me = ParticleLink {
             link,
             timeout,
@@ -116,8 +128,11 @@ impl<'a> ParticleLink<'a> {
             f_pf_at_start: Vec::new(),
             samples: Vec::with_capacity(n),
             volumes: Vec::new(),
+            particle_volumes,
+            layout,
             hints: vec![u32::MAX; n],
             outgoing: Vec::new(),
+            surface_tail: Vec::new(),
             incoming,
             kinetic_energy: 0.0,
             momentum: Vec2::zeros(),
@@ -138,8 +153,16 @@ impl<'a> ParticleLink<'a> {
             residual_scratch: Vec::new(),
             omega: 0.5,
             grad_p: Vec::new(),
+            advance_rate: None,
         };
-        me.read_state();
+        read_state(
+            &me.incoming,
+            bf,
+            &me.particle_volumes,
+            &mut me.x,
+            &mut me.v,
+            &mut me.samples,
+        );
         me.committed_x.clone_from(&me.x);
         me.committed_v.clone_from(&me.v);
         me.committed_samples.clone_from(&me.samples);
@@ -194,33 +217,31 @@ impl<'a> ParticleLink<'a> {
         Ok(())
     }
 
-    /// Reads the `State` payload of `begin` (kept in `incoming`).
-    fn read_state(&mut self) {
-        read_state(
-            &self.incoming,
-            state_fields(2),
-            &mut self.x,
-            &mut self.v,
-            &mut self.samples,
-        );
-    }
-
     fn call(&mut self, header: Header, expect: Kind) -> Result<Header, FluidError> {
         let t0 = Instant::now();
         self.link
             .send(header, &self.outgoing)
             .map_err(coupling_error)?;
+        let sent = Instant::now();
+        // The DEM advance takes about the wall time per simulated second of the last one
+        // times this Δt (its sub-steps are fixed in length).
+        if let (Kind::State, Some(rate)) = (expect, self.advance_rate) {
+            self.link
+                .expect_answer_in(Duration::from_secs_f64(rate * header.dt));
+        }
         let h = if expect == Kind::State {
             // Read the particle state where it lies.
             let (n, sf) = (self.n, state_fields(2));
             let (x, v, samples) = (&mut self.x, &mut self.v, &mut self.samples);
+            let volumes = &self.particle_volumes;
             self.link
                 .receive_with(self.timeout, &mut |h, data| {
                     if h.kind() == Some(Kind::State)
                         && h.records as usize == n
                         && h.fields as usize == sf
+                        && h.tail == 0
                     {
-                        read_state(data, sf, x, v, samples);
+                        read_state(data, sf, volumes, x, v, samples);
                     }
                 })
                 .map_err(coupling_error)?
@@ -230,6 +251,9 @@ impl<'a> ParticleLink<'a> {
                 .map_err(coupling_error)?
         };
         self.seconds += t0.elapsed().as_secs_f64();
+        if expect == Kind::State && header.dt > 0.0 {
+            self.advance_rate = Some(sent.elapsed().as_secs_f64() / header.dt);
+        }
         if h.kind() != Some(expect) {
             return Err(coupling_error(format!(
                 "the particle process answered {:?} where {expect:?} was expected",
@@ -237,12 +261,13 @@ impl<'a> ParticleLink<'a> {
             )));
         }
         if expect == Kind::State
-            && (h.records as usize != self.n || h.fields as usize != state_fields(2))
+            && (h.records as usize != self.n || h.fields as usize != state_fields(2) || h.tail != 0)
         {
             return Err(coupling_error(format!(
-                "the particle state has {} × {} values, expected {} × {}",
+                "the particle state has {} × {} + {} values, expected {} × {}",
                 h.records,
                 h.fields,
+                h.tail,
                 self.n,
                 state_fields(2)
             )));
@@ -264,10 +289,11 @@ impl<'a> ParticleLink<'a> {
     }
 }
 
-/// A `State` payload into positions, velocities and samples.
+/// A `State` payload (records of `sf` values) into positions, velocities and samples.
 fn read_state(
     data: &[f64],
     sf: usize,
+    volumes: &[f64],
     x: &mut [Vec2],
     v: &mut [Vec2],
     samples: &mut Vec<ParticleSample>,
@@ -282,14 +308,14 @@ fn read_state(
         },
     );
     let records = data.chunks_exact(sf).zip(x.iter_mut().zip(v.iter_mut()));
-    for ((r, (x, v)), s) in records.zip(samples.iter_mut()) {
+    for (((r, (x, v)), s), &volume) in records.zip(samples.iter_mut()).zip(volumes) {
         *x = Vec2::new(r[0], r[1]);
         *v = Vec2::new(r[2], r[3]);
         *s = ParticleSample {
             x: *x,
-            volume: r[4],
-            drag: Vec2::new(r[5], r[6]),
-            beta: r[7],
+            volume,
+            drag: Vec2::new(r[4], r[5]),
+            beta: r[6],
         };
     }
 }
@@ -365,8 +391,9 @@ impl Coupling for ParticleLink<'_> {
         let locator = Locator::new(nodes, mesh);
         let surface = coupling::Surface::new(nodes, mesh);
         coupling::pressure_gradients(nodes, mesh, &mut self.grad_p);
-        let ff = fields_fields(2);
+        let layout = self.layout;
         self.outgoing.clear();
+        self.surface_tail.clear();
         for i in 0..self.n {
             let located = locator.locate_near(nodes, mesh, self.x[i], &mut self.hints[i]);
             // The surface matters to a particle that may touch it during the step: within a
@@ -377,33 +404,33 @@ impl Coupling for ParticleLink<'_> {
             match surface.seen_from(nodes, mesh, self.x[i], reach, located) {
                 Some(s) => {
                     let f = coupling::fields_at(nodes, mesh, &self.grad_p, s.element, s.weights);
-                    self.outgoing.extend_from_slice(&[
-                        f.velocity.x,
-                        f.velocity.y,
-                        f.grad_p.x,
-                        f.grad_p.y,
-                        f.n_f,
-                        s.normal.x,
-                        s.normal.y,
-                        s.offset,
-                    ]);
+                    self.outgoing
+                        .extend_from_slice(&[f.velocity.x, f.velocity.y, f.n_f]);
+                    if layout.grad_p {
+                        self.outgoing.extend_from_slice(&[f.grad_p.x, f.grad_p.y]);
+                    }
+                    if s.offset != f64::INFINITY {
+                        self.surface_tail
+                            .extend_from_slice(&[i as f64, s.normal.x, s.normal.y, s.offset]);
+                    }
                 }
-                None => self.outgoing.extend_from_slice(&[
-                    0.0,
-                    0.0,
-                    0.0,
-                    0.0,
-                    1.0,
-                    0.0,
-                    0.0,
-                    f64::NEG_INFINITY,
-                ]),
+                None => {
+                    self.outgoing.extend_from_slice(&[0.0, 0.0, 1.0]);
+                    if layout.grad_p {
+                        self.outgoing.extend_from_slice(&[0.0, 0.0]);
+                    }
+                    self.surface_tail
+                        .extend_from_slice(&[i as f64, 0.0, 0.0, f64::NEG_INFINITY]);
+                }
             }
         }
+        let tail = self.surface_tail.len();
+        self.outgoing.extend_from_slice(&self.surface_tail);
         // The exchanged fields before this iteration, to measure their change.
         self.f_pf_before.clone_from(&nodes.f_pf);
         self.n_f_before.clone_from(&nodes.n_f);
-        let mut h = Header::new(Kind::Fields, self.n, ff);
+        let mut h = Header::new(Kind::Fields, self.n, layout.fields());
+        h.tail = tail as u64;
         h.step = it.step;
         h.iteration = it.k as u64;
         h.time = it.t;

@@ -3,8 +3,10 @@
 use coupler::exchange::{local, shm::ShmEnd, Header, Kind, Side, Transport};
 use std::time::Duration;
 
-/// The fluid end sends messages of growing size; the particle end answers each with the
-/// payload transformed, written in place (`send_with`); both check every value bit for bit.
+/// The fluid end sends messages of growing size, some with a tail after the records; the
+/// particle end answers each with the payload transformed, written in place (`send_with`);
+/// both check every value bit for bit. The fluid announces each answer as expected soon
+/// (the polling window of the shared-memory transport).
 fn ping_pong<P: Transport>(
     mut fluid: impl Transport,
     particles: impl FnOnce() -> P + Send + 'static,
@@ -23,10 +25,11 @@ fn ping_pong<P: Transport>(
             }
             let mut r = Header::new(Kind::State, h.records as usize, h.fields as usize);
             r.step = h.step;
+            r.tail = h.tail;
             particles
                 .send_with(r, buf.len(), &mut |out| {
-                    for (o, v) in out.iter_mut().zip(&buf) {
-                        *o = -v;
+                    for v in &buf {
+                        out.extend(&[-v]);
                     }
                 })
                 .unwrap();
@@ -37,15 +40,19 @@ fn ping_pong<P: Transport>(
         .into_iter()
         .enumerate()
     {
-        let data: Vec<f64> = (0..records * 7)
+        let tail = 4 * (step % 2);
+        let data: Vec<f64> = (0..records * 7 + tail)
             .map(|i| (i as f64).sin() * 1e3 + f64::EPSILON * i as f64)
             .collect();
         let mut h = Header::new(Kind::Fields, records, 7);
         h.step = step as u64;
+        h.tail = tail as u64;
         fluid.send(h, &data).unwrap();
+        fluid.expect_answer_in(Duration::from_millis(1));
         let r = fluid.receive(Duration::from_secs(10), &mut buf).unwrap();
         assert_eq!(r.kind(), Some(Kind::State));
         assert_eq!(r.step, step as u64);
+        assert_eq!(r.tail, tail as u64);
         assert_eq!(buf.len(), data.len());
         assert!(buf
             .iter()
@@ -61,6 +68,33 @@ fn ping_pong<P: Transport>(
         Some(Kind::Ack)
     );
     echo.join().unwrap();
+}
+
+/// A `send_with` whose filler writes fewer values than announced sends nothing and is an
+/// error; the next message goes through.
+fn short_fill_is_an_error(mut a: impl Transport, mut b: impl Transport) {
+    let h = Header::new(Kind::Fields, 3, 2);
+    let err = a
+        .send_with(h, 6, &mut |out| out.extend(&[1.0, 2.0, 3.0]))
+        .unwrap_err();
+    assert!(
+        err.to_string().contains("6 values was sent with 3 written"),
+        "{err}"
+    );
+    a.send_with(h, 6, &mut |out| out.extend(&[1.0; 6])).unwrap();
+    let mut buf = Vec::new();
+    let r = b.receive(Duration::from_secs(10), &mut buf).unwrap();
+    assert_eq!((r.sequence, buf), (1, vec![1.0; 6]));
+}
+
+#[test]
+fn short_fill_is_an_error_on_both_transports() {
+    let (f, p) = local::pair();
+    short_fill_is_an_error(f, p);
+    let run = format!("test-short-fill-{}", std::process::id());
+    let f = ShmEnd::open(&run, Side::Fluid, 1024, Duration::from_secs(10)).unwrap();
+    let p = ShmEnd::open(&run, Side::Particles, 1024, Duration::from_secs(10)).unwrap();
+    short_fill_is_an_error(f, p);
 }
 
 #[test]

@@ -23,7 +23,7 @@ use rayon::prelude::*;
 mod team;
 
 /// Everything that changes during a run; [`Dem::save`] copies it, [`Dem::restore`] puts it back.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct State<S: Space> {
     /// The particles.
     pub particles: Particles<S>,
@@ -40,6 +40,16 @@ pub struct State<S: Space> {
     /// Per particle: number of contacts in the last force evaluation.
     pub contacts: Vec<u32>,
 }
+
+clone_in_place!(State {
+    particles,
+    neighbours,
+    wall_offsets,
+    t,
+    steps,
+    contact_time,
+    contacts,
+});
 
 /// The DEM solver.
 #[derive(Debug)]

@@ -15,6 +15,28 @@
 //! - [`vtk`]: `.vtp` frames for ParaView.
 #![warn(missing_docs)]
 
+/// `Clone` for a state struct generic over the space, whose `clone_from` reuses every field's
+/// allocation. A derived `Clone` reallocates everything (its `clone_from` is `*self =
+/// source.clone()`), and the coupled DEM puts its state back at every Newton iteration: on
+/// `suspension_10k.toml` that was megabytes of fresh pages per iteration, zeroed by the
+/// kernel. Listing the fields in a destructuring pattern makes a forgotten field a compile
+/// error.
+macro_rules! clone_in_place {
+    ($ty:ident { $($field:ident),* $(,)? }) => {
+        impl<S: crate::space::Space> Clone for $ty<S> {
+            fn clone(&self) -> Self {
+                let $ty { $($field),* } = self;
+                $ty { $($field: $field.clone()),* }
+            }
+
+            fn clone_from(&mut self, source: &Self) {
+                let $ty { $($field),* } = source;
+                $(self.$field.clone_from($field);)*
+            }
+        }
+    };
+}
+
 pub mod config;
 pub mod contact;
 pub mod dem;

@@ -11,7 +11,7 @@ use crate::space::Space;
 use crate::walls::Wall;
 
 /// The Verlet lists and the contact histories they carry.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Neighbours<S: Space> {
     /// Verlet skin, m.
     pub skin: f64,
@@ -41,6 +41,23 @@ pub struct Neighbours<S: Space> {
     x_at_build: Vec<S::Vector>,
     walls_at_build: Vec<S::Vector>,
 }
+
+clone_in_place!(Neighbours {
+    skin,
+    builds,
+    pair_i,
+    pair_j,
+    pair_shear,
+    pair_start,
+    second_start,
+    second_pairs,
+    wall_particle,
+    wall_index,
+    wall_shear,
+    wall_start,
+    x_at_build,
+    walls_at_build,
+});
 
 impl<S: Space> Neighbours<S> {
     /// Empty lists with the given skin; call [`Neighbours::build`] before use.

@@ -16,7 +16,7 @@ pub enum Class {
 
 /// All particles. Index `i` of every array is the same particle; `id[i]` is its stable id
 /// (ids are not reused and do not change when particles are reordered).
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Particles<S: Space> {
     /// Stable id.
     pub id: Vec<u64>,
@@ -43,6 +43,21 @@ pub struct Particles<S: Space> {
     /// Fluid force held constant over a step (drag and buoyancy from the coupling), N.
     pub fluid_force: Vec<S::Vector>,
 }
+
+clone_in_place!(Particles {
+    id,
+    x,
+    v,
+    w,
+    radius,
+    mass,
+    inertia,
+    material,
+    class,
+    force,
+    torque,
+    fluid_force,
+});
 
 impl<S: Space> Default for Particles<S> {
     fn default() -> Self {

@@ -1,7 +1,8 @@
 //! Round-trip latency of one fluid–particle exchange over iceoryx2 shared memory, between two
 //! processes, for 1e2, 1e4 and 1e6 particles: the fluid end sends a `Fields` message, the
 //! particle end answers with a `State` message without computing anything, with as many values
-//! per particle as the 2D coupling sends (8 each way). Prints median and 90th percentile in µs.
+//! per particle as the 2D coupling sends with the default closure, away from the free surface
+//! (5 out, 7 back). Prints median and 90th percentile in µs.
 //!
 //! `cargo run --release -p coupler --bin exchange_benchmark [-- --rounds 200]`
 
@@ -11,10 +12,10 @@ use std::time::{Duration, Instant};
 
 const SIZES: [usize; 3] = [100, 10_000, 1_000_000];
 
-/// Values per particle out (`Fields`: fluid velocity, ∇p, n_f, the free surface as normal and
-/// offset) and back (`State`), as the 2D coupling sends them.
-const FIELDS: usize = 8;
-const STATE: usize = 8;
+/// Values per particle out (`Fields` for the consistent closure: fluid velocity, n_f, ∇p) and
+/// back (`State`: position, velocity, drag, drag coefficient), as the 2D coupling sends them.
+const FIELDS: usize = 5;
+const STATE: usize = 7;
 
 fn echo(run_id: &str) -> Result<(), Box<dyn std::error::Error>> {
     let mut end = ShmEnd::open(run_id, Side::Particles, 1 << 20, Duration::from_secs(30))?;
@@ -85,7 +86,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         // Baseline: writing and reading the same bytes once each in this process.
         let t0 = Instant::now();
         let mut copy = data.clone();
-        let mut back = vec![0.5; n * 8];
+        let mut back = vec![0.5; n * STATE];
         copy[0] += back[1];
         back[0] += copy[1];
         let memcpy = t0.elapsed().as_secs_f64() * 1e6;

@@ -8,7 +8,7 @@ pub mod local;
 pub mod protocol;
 pub mod shm;
 
-pub use protocol::{Header, Kind};
+pub use protocol::{Header, Kind, PayloadWriter};
 use std::time::Duration;
 use thiserror::Error;
 
@@ -71,17 +71,29 @@ pub trait Transport {
     /// Sends a message; the transport sets `sequence` and `checksum`.
     fn send(&mut self, header: Header, payload: &[f64]) -> Result<(), ExchangeError>;
     /// Sends a message of `len` values that `fill` writes where they go (into shared memory,
-    /// without a copy); the transport sets `sequence` and `checksum`.
+    /// without a copy); the transport sets `sequence` and `checksum`. Writing other than `len`
+    /// values is an error (nothing is sent).
     fn send_with(
         &mut self,
         header: Header,
         len: usize,
-        fill: &mut dyn FnMut(&mut [f64]),
+        fill: &mut dyn FnMut(&mut PayloadWriter),
     ) -> Result<(), ExchangeError> {
-        let mut payload = vec![0.0; len];
-        fill(&mut payload);
+        let mut payload = Vec::with_capacity(len);
+        let mut writer = PayloadWriter::new(&mut payload.spare_capacity_mut()[..len]);
+        fill(&mut writer);
+        check_written(writer.written(), len)?;
+        // SAFETY: the writer wrote all `len` values.
+        unsafe { payload.set_len(len) };
         self.send(header, &payload)
     }
+    /// A hint that the answer to the next message is expected in about `after` from its
+    /// sending. The shared-memory transport polls around that time instead of sleeping
+    /// through it, so the answer is read when it lands, without the wake-up of a sleeping
+    /// process (about 50 µs on the sender's side and 80 µs on the receiver's on this
+    /// machine). Without a hint, or away from it, a waiting side sleeps.
+    fn expect_answer_in(&mut self, _after: Duration) {}
+
     /// Waits at most `timeout` for the next message and hands its checked payload to `read`
     /// where it lies (in shared memory, without a copy).
     fn receive_with(
@@ -100,6 +112,17 @@ pub trait Transport {
             payload.clear();
             payload.extend_from_slice(data);
         })
+    }
+}
+
+/// The error of a `send_with` whose `fill` wrote `written` of `len` values.
+pub(crate) fn check_written(written: usize, len: usize) -> Result<(), ExchangeError> {
+    if written == len {
+        Ok(())
+    } else {
+        Err(ExchangeError::Protocol(format!(
+            "a message of {len} values was sent with {written} written"
+        )))
     }
 }
 
@@ -136,10 +159,11 @@ impl Sequencer {
         }
         if payload.len() != header.payload_len() {
             return Err(ExchangeError::Protocol(format!(
-                "message {} announces {} × {} values but carries {}",
+                "message {} announces {} × {} + {} values but carries {}",
                 header.sequence,
                 header.records,
                 header.fields,
+                header.tail,
                 payload.len()
             )));
         }

@@ -1,6 +1,6 @@
 //! The message layout of the fluid–particle exchange (DESIGN.md, "Coupling per Newton
 //! iteration"): a fixed `#[repr(C)]` header followed by a flat `f64` payload of `records ×
-//! fields` values. Every message carries a per-direction sequence number and a checksum of its
+//! fields` values and `tail` more (a sparse part: see `coupled_particles.rs` for the layouts). Every message carries a per-direction sequence number and a checksum of its
 //! payload, and the receiver checks both and the counts, so a lost, repeated or garbled message
 //! is an error, never a silent misread.
 
@@ -50,7 +50,7 @@ pub const FLAG_FRAME: u64 = 1;
 
 /// The header in front of every payload.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("PfemDemExchangeHeaderV2")]
+#[type_name("PfemDemExchangeHeaderV3")]
 #[repr(C)]
 pub struct Header {
     /// [`Kind`] as u32.
@@ -59,6 +59,8 @@ pub struct Header {
     pub fields: u32,
     /// Number of records (particles).
     pub records: u64,
+    /// Values after the `records × fields` block (the sparse part of a message).
+    pub tail: u64,
     /// Time step number n (the step from t^n to t^{n+1}).
     pub step: u64,
     /// Newton iteration k within the step (1-based; 0 outside the loop).
@@ -93,71 +95,112 @@ impl Header {
 
     /// Number of payload values the header announces.
     pub fn payload_len(&self) -> usize {
-        self.records as usize * self.fields as usize
+        self.records as usize * self.fields as usize + self.tail as usize
     }
 }
 
-/// FNV-1a over 64-bit words (the bit patterns of the payload values) in four interleaved lanes
-/// (value i goes to lane i mod 4), folded into one at the end. A single FNV chain waits for
-/// each multiply before the next (measured: 91 µs for 80,000 values, twice per message, about
-/// a third of a 10,000-particle round trip); four independent chains keep the multiplier busy.
-/// A changed bit, a swap of two values or a shortened payload changes it (as hashes do: all
-/// but surely). It detects a lost, stale or
-/// overwritten buffer, not an adversary.
-pub fn checksum(payload: &[f64]) -> u64 {
-    let mut lanes = LANES;
-    let mut chunks = payload.chunks_exact(4);
-    for c in &mut chunks {
-        for k in 0..4 {
-            lanes[k] = mix(lanes[k], c[k]);
+/// Writes a payload value by value into a buffer that need not be initialized (a loaned
+/// shared-memory sample), counting what it wrote, so that the transport can check that every
+/// value was written before it sends. (A loaned sample handed out initialized would be zeroed
+/// first: one more pass over the memory.)
+pub struct PayloadWriter<'a> {
+    out: &'a mut [MaybeUninit<f64>],
+    written: usize,
+}
+
+impl<'a> PayloadWriter<'a> {
+    /// A writer that fills `out` from its start.
+    pub fn new(out: &'a mut [MaybeUninit<f64>]) -> PayloadWriter<'a> {
+        PayloadWriter { out, written: 0 }
+    }
+
+    /// Appends `values`. Panics past the end of the buffer (the announced length).
+    #[inline]
+    pub fn extend(&mut self, values: &[f64]) {
+        let end = self.written + values.len();
+        for (o, v) in self.out[self.written..end].iter_mut().zip(values) {
+            o.write(*v);
         }
+        self.written = end;
     }
-    for (k, &v) in chunks.remainder().iter().enumerate() {
-        lanes[k] = mix(lanes[k], v);
+
+    /// Values written so far.
+    pub fn written(&self) -> usize {
+        self.written
     }
-    fold(lanes, payload.len())
+}
+
+/// Lanes of [`checksum`].
+const LANES: usize = 8;
+
+/// A Fletcher-style sum over 64-bit words (the bit patterns of the payload values) in eight
+/// interleaved lanes (value i goes to lane i mod 8): per lane a running sum a of the words and
+/// a running sum b of the a's, each passed through the xorshift a ^ (a >> 29) first, all
+/// wrapping; the lanes are folded with the length by FNV-1a at the end. Adds, shifts and xors
+/// run at the speed of memory (it replaced four FNV lanes, whose multiplies took about 25 µs
+/// for 80,000 values, twice per message). A changed bit changes one lane's a; a swap of two
+/// different values changes two lanes' a (across lanes) or one lane's b (within one: the
+/// running sums between the two positions change; the xorshift keeps a swap of x and −x at an
+/// even distance from cancelling, as it would in a plain sum modulo 2⁶⁴); a shortened payload
+/// changes the length. It detects a lost, stale, misaligned or overwritten buffer, not an
+/// adversary.
+pub fn checksum(payload: &[f64]) -> u64 {
+    let mut sums = Sums::default();
+    let mut chunks = payload.chunks_exact(LANES);
+    for c in &mut chunks {
+        sums.add(c);
+    }
+    sums.add(chunks.remainder());
+    sums.fold(payload.len())
 }
 
 /// Copies `payload` into `out` (a loaned shared-memory buffer of the same length) and returns
 /// its [`checksum`], in one pass over the values instead of two.
 pub fn copy_with_checksum(payload: &[f64], out: &mut [MaybeUninit<f64>]) -> u64 {
     assert_eq!(payload.len(), out.len(), "buffer of another length");
-    let mut lanes = LANES;
-    let mut chunks = payload.chunks_exact(4);
-    let mut out_chunks = out.chunks_exact_mut(4);
+    let mut sums = Sums::default();
+    let mut chunks = payload.chunks_exact(LANES);
+    let mut out_chunks = out.chunks_exact_mut(LANES);
     for (c, o) in (&mut chunks).zip(&mut out_chunks) {
-        for k in 0..4 {
-            o[k].write(c[k]);
-            lanes[k] = mix(lanes[k], c[k]);
+        for (o, v) in o.iter_mut().zip(c) {
+            o.write(*v);
+        }
+        sums.add(c);
+    }
+    let rest = chunks.remainder();
+    for (o, v) in out_chunks.into_remainder().iter_mut().zip(rest) {
+        o.write(*v);
+    }
+    sums.add(rest);
+    sums.fold(payload.len())
+}
+
+/// The lane sums of [`checksum`].
+#[derive(Default)]
+struct Sums {
+    a: [u64; LANES],
+    b: [u64; LANES],
+}
+
+impl Sums {
+    /// Adds up to [`LANES`] values, value k to lane k.
+    #[inline(always)]
+    fn add(&mut self, values: &[f64]) {
+        for ((a, b), v) in self.a.iter_mut().zip(&mut self.b).zip(values) {
+            *a = a.wrapping_add(v.to_bits());
+            *b = b.wrapping_add(*a ^ (*a >> 29));
         }
     }
-    let rest = chunks.remainder().iter().zip(out_chunks.into_remainder());
-    for (k, (&v, o)) in rest.enumerate() {
-        o.write(v);
-        lanes[k] = mix(lanes[k], v);
+
+    fn fold(&self, len: usize) -> u64 {
+        const BASIS: u64 = 0xcbf2_9ce4_8422_2325;
+        const PRIME: u64 = 0x0000_0100_0000_01b3;
+        let mut h = BASIS ^ len as u64;
+        for &lane in self.a.iter().chain(&self.b) {
+            h = (h ^ lane).wrapping_mul(PRIME);
+        }
+        h
     }
-    fold(lanes, payload.len())
-}
-
-const PRIME: u64 = 0x0000_0100_0000_01b3;
-const LANES: [u64; 4] = [
-    0xcbf2_9ce4_8422_2325,
-    0x8422_2325_cbf2_9ce4,
-    0x9ce4_8422_2325_cbf2,
-    0x2325_cbf2_9ce4_8422,
-];
-
-#[inline(always)]
-fn mix(lane: u64, v: f64) -> u64 {
-    (lane ^ v.to_bits()).wrapping_mul(PRIME)
-}
-
-fn fold(lanes: [u64; 4], len: usize) -> u64 {
-    let mut h = len as u64;
-    for lane in lanes {
-        h = (h ^ lane).wrapping_mul(PRIME);
-    }
-    h
 }
 
 #[cfg(test)]
@@ -165,10 +208,10 @@ mod tests {
     use super::{checksum, copy_with_checksum};
     use std::mem::MaybeUninit;
 
-    /// The copying checksum is the checksum, and the copy is exact, for every length modulo 4.
+    /// The copying checksum is the checksum, and the copy is exact, for every length modulo 8.
     #[test]
     fn copy_with_checksum_copies_and_sums_like_checksum() {
-        for len in [0, 1, 2, 3, 4, 5, 11, 1000] {
+        for len in [0, 1, 2, 3, 7, 8, 9, 17, 1000] {
             let payload: Vec<f64> = (0..len).map(|i| (i as f64).cos() * 1e3).collect();
             let mut out = vec![MaybeUninit::<f64>::uninit(); len];
             assert_eq!(copy_with_checksum(&payload, &mut out), checksum(&payload));
@@ -177,7 +220,7 @@ mod tests {
         }
     }
 
-    /// Every single-bit flip, every swap of neighbours (in one lane and across lanes) and every
+    /// Every single-bit flip, every swap of values 1, 4, 8 and 16 apart (across and within lanes) and every
     /// truncation of a 1,000-value payload gives another checksum.
     #[test]
     fn checksum_sees_flips_swaps_and_truncation() {
@@ -189,7 +232,7 @@ mod tests {
                 p[i] = f64::from_bits(p[i].to_bits() ^ (1 << bit));
                 assert_ne!(checksum(&p), h, "bit {bit} of value {i}");
             }
-            for gap in [1, 4] {
+            for gap in [1, 4, 8, 16] {
                 if i + gap < payload.len() {
                     let mut p = payload.clone();
                     p.swap(i, i + gap);
@@ -201,5 +244,13 @@ mod tests {
             assert_ne!(checksum(&payload[..len]), h, "{len} values");
         }
         assert_ne!(checksum(&[0.0; 4]), checksum(&[0.0; 8]));
+        // Values that differ only in the sign bit, two chunks apart in one lane: in a plain
+        // sum modulo 2⁶⁴ their swap would cancel.
+        let mut p = payload.clone();
+        p[3] = 0.25;
+        p[3 + 2 * super::LANES] = -0.25;
+        let h = checksum(&p);
+        p.swap(3, 3 + 2 * super::LANES);
+        assert_ne!(checksum(&p), h, "swap of x and -x");
     }
 }

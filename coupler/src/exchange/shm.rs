@@ -5,13 +5,15 @@
 //! up dead nodes about once a second and reports the peer gone when its publisher disappears,
 //! and otherwise gives up at its deadline.
 
-use super::{protocol, ExchangeError, Header, Sequencer, Side, Transport};
+use super::protocol::PayloadWriter;
+use super::{check_written, protocol, ExchangeError, Header, Sequencer, Side, Transport};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+use iceoryx2_bb_posix::file_descriptor_set::{FileDescriptorSet, FileEvent};
 use std::time::{Duration, Instant};
 
 type Pub = Publisher<ipc::Service, [f64], Header>;
@@ -22,10 +24,20 @@ type Factory = PubSubFactory<ipc::Service, [f64], Header>;
 /// sleeps on the event. An answer that comes within this time is read at once instead of after
 /// a wake-up: the round trip of 100 particles went from 79 to 4 µs (`exchange_benchmark`). The
 /// particle side waits this short for the fluid's next iteration (about 1 ms of work there); a
-/// fluid waiting for a DEM advance polls for the first 2 ms of it and then sleeps, so no side
-/// spins for long. (Polling also around the time the last DEM advance took, having slept until
-/// then, did not lower the exchange share of `suspension_10k.toml` measurably.)
+/// fluid waiting for a DEM advance polls for the first 2 ms of it, then sleeps until shortly
+/// before the advance is expected to end, and polls again around that time (below).
 const POLL_BEFORE_SLEEP: Duration = Duration::from_millis(2);
+
+/// Around an expected answer ([`Transport::expect_answer_in`]), a waiting side polls from this
+/// share of the expected time before it (at least [`POLL_LEAD_MIN`])… Reading the answer
+/// while polling saves both wake-ups: on `suspension_10k.toml` the notify that woke the
+/// sleeping fluid took about 55 µs and the fluid read the answer about 80 µs after it; while
+/// polling, 3 µs and none. The DEM advances of that scene met the window 55–66 times out of 76.
+const POLL_LEAD: f64 = 0.05;
+const POLL_LEAD_MIN: Duration = Duration::from_micros(500);
+/// …to this share after it (at least [`POLL_LAG_MIN`]), then sleeps on the event again.
+const POLL_LAG: f64 = 0.1;
+const POLL_LAG_MIN: Duration = Duration::from_millis(1);
 
 /// The service names of a run: (fluid → particles, particles → fluid).
 pub fn service_names(run_id: &str) -> (String, String) {
@@ -48,6 +60,8 @@ pub struct ShmEnd {
     seq: Sequencer,
     connect_timeout: Duration,
     peer_seen: bool,
+    /// The polling window of the next wait, from the hint (start, end after the wait begins).
+    window: Option<(Duration, Duration)>,
 }
 
 fn ipc<E: std::fmt::Debug>(what: &str) -> impl Fn(E) -> ExchangeError + '_ {
@@ -128,6 +142,7 @@ impl ShmEnd {
             seq: Sequencer::default(),
             connect_timeout,
             peer_seen: false,
+            window: None,
         })
     }
 
@@ -137,6 +152,23 @@ impl ShmEnd {
 }
 
 impl ShmEnd {
+    /// Sleeps until the peer notifies or `wait` has passed, then takes the notifications.
+    /// `select` on the listener's socket, not `Listener::timed_wait`: that sets the socket's
+    /// receive timeout, which Linux counts in scheduler ticks, and overslept by 1–8 ms here,
+    /// past the polling window of an expected answer.
+    fn sleep_until_event(&self, wait: Duration) -> Result<(), ExchangeError> {
+        let set = FileDescriptorSet::new();
+        let _attached = set
+            .add(&self.listener)
+            .map_err(ipc("watching the listener"))?;
+        set.timed_wait(wait, FileEvent::Read, |_| {})
+            .map_err(ipc("waiting for an event"))?;
+        self.listener
+            .try_wait(|_| {})
+            .map_err(ipc("taking the events"))?;
+        Ok(())
+    }
+
     /// A sample sent before the peer subscribed is lost: waits for the subscription.
     fn wait_for_subscriber(&mut self) -> Result<(), ExchangeError> {
         let start = Instant::now();
@@ -178,14 +210,18 @@ impl Transport for ShmEnd {
         &mut self,
         header: Header,
         len: usize,
-        fill: &mut dyn FnMut(&mut [f64]),
+        fill: &mut dyn FnMut(&mut PayloadWriter),
     ) -> Result<(), ExchangeError> {
         self.wait_for_subscriber()?;
         let mut sample = self
             .publisher
-            .loan_slice(len)
+            .loan_slice_uninit(len)
             .map_err(ipc("loaning a sample"))?;
-        fill(sample.payload_mut());
+        let mut writer = PayloadWriter::new(sample.payload_mut());
+        fill(&mut writer);
+        check_written(writer.written(), len)?;
+        // SAFETY: the writer wrote all `len` values.
+        let mut sample = unsafe { sample.assume_init() };
         let checksum = protocol::checksum(sample.payload());
         *sample.user_header_mut() = self.seq.stamp(header, checksum);
         sample.send().map_err(ipc("sending"))?;
@@ -193,11 +229,18 @@ impl Transport for ShmEnd {
         Ok(())
     }
 
+    fn expect_answer_in(&mut self, after: Duration) {
+        let lead = after.mul_f64(POLL_LEAD).max(POLL_LEAD_MIN);
+        let lag = after.mul_f64(POLL_LAG).max(POLL_LAG_MIN);
+        self.window = Some((after.saturating_sub(lead), after + lag));
+    }
+
     fn receive_with(
         &mut self,
         timeout: Duration,
         read: &mut dyn FnMut(&Header, &[f64]),
     ) -> Result<Header, ExchangeError> {
+        let window = self.window.take();
         let start = Instant::now();
         let mut last_cleanup = start;
         loop {
@@ -208,11 +251,12 @@ impl Transport for ShmEnd {
                 self.peer_seen = true;
                 return Ok(header);
             }
-            if start.elapsed() < POLL_BEFORE_SLEEP {
+            let elapsed = start.elapsed();
+            let in_window = window.is_some_and(|(from, to)| elapsed >= from && elapsed < to);
+            if elapsed < POLL_BEFORE_SLEEP || in_window {
                 std::thread::yield_now();
                 continue;
             }
-            let elapsed = start.elapsed();
             if elapsed >= timeout {
                 return Err(ExchangeError::Timeout {
                     peer: self.peer(),
@@ -227,10 +271,11 @@ impl Transport for ShmEnd {
                     return Err(ExchangeError::PeerGone { peer: self.peer() });
                 }
             }
-            let wait = (timeout - elapsed).min(Duration::from_millis(250));
-            self.listener
-                .timed_wait(|_| {}, wait)
-                .map_err(ipc("waiting for an event"))?;
+            let mut wait = (timeout - elapsed).min(Duration::from_millis(250));
+            if let Some((from, _)) = window.filter(|&(from, _)| elapsed < from) {
+                wait = wait.min(from - elapsed);
+            }
+            self.sleep_until_event(wait)?;
         }
     }
 }
