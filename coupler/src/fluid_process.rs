@@ -254,6 +254,7 @@ fn run_inner(
             dem_steps: dem.dem_steps,
             particles_outside_fluid: l.outside,
             fluid_fraction_limited: l.limited,
+            exchange_wait: l.wait_policy().map(|w| w.name()),
         });
     }
     let fs = solver.factor_stats();

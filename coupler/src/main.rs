@@ -59,6 +59,12 @@ enum Cmd {
         /// solvers in this process, for tests).
         #[arg(long, default_value = "shm", hide = true)]
         transport: String,
+        /// How the two solver processes of a coupled scene wait for each other: `poll` (busy,
+        /// without the wake-up latency of a sleeping process; it keeps a core busy), `sleep`
+        /// (in the kernel until notified), or `auto`: `poll` if the machine has a core for the
+        /// fluid process and each particle thread, else `sleep`.
+        #[arg(long, default_value = "auto")]
+        exchange_wait: String,
     },
     /// Check a scene file and exit.
     Check {
@@ -86,6 +92,9 @@ enum Role {
         /// Seconds any exchange wait may take.
         #[arg(long, default_value_t = 60.0)]
         timeout: f64,
+        /// `poll` or `sleep` (see `run --exchange-wait`).
+        #[arg(long, default_value = "sleep")]
+        wait: String,
     },
     /// The particle solver.
     Particles {
@@ -100,6 +109,9 @@ enum Role {
         /// Seconds any exchange wait may take.
         #[arg(long, default_value_t = 60.0)]
         timeout: f64,
+        /// `poll` or `sleep` (see `run --exchange-wait`).
+        #[arg(long, default_value = "sleep")]
+        wait: String,
     },
 }
 
@@ -115,7 +127,7 @@ fn default_scene() -> PathBuf {
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
-        None => run(&default_scene(), None, false, 120.0, 1, "shm"),
+        None => run(&default_scene(), None, false, 120.0, 1, "shm", "auto"),
         Some(Cmd::Run {
             scene,
             out,
@@ -123,7 +135,16 @@ fn main() {
             stall_timeout,
             threads,
             transport,
-        }) => run(&scene, out, quiet, stall_timeout, threads, &transport),
+            exchange_wait,
+        }) => run(
+            &scene,
+            out,
+            quiet,
+            stall_timeout,
+            threads,
+            &transport,
+            &exchange_wait,
+        ),
         Some(Cmd::Check { scene }) => Scene::load(&scene)
             .and_then(|s| check_solvers(&s))
             .map(|_| println!("{}: ok", scene.display())),
@@ -134,8 +155,11 @@ fn main() {
                     out,
                     run_id,
                     timeout,
+                    wait,
                 },
-        }) => Scene::load(&scene).and_then(|s| fluid_worker(&s, &out, &run_id, timeout)),
+        }) => wait_policy(&wait).and_then(|wait| {
+            Scene::load(&scene).and_then(|s| fluid_worker(&s, &out, &run_id, timeout, wait))
+        }),
         Some(Cmd::Worker {
             role:
                 Role::Particles {
@@ -144,10 +168,12 @@ fn main() {
                     run_id,
                     threads,
                     timeout,
+                    wait,
                 },
-        }) => {
-            Scene::load(&scene).and_then(|s| particle_worker(&s, &out, &run_id, threads, timeout))
-        }
+        }) => wait_policy(&wait).and_then(|wait| {
+            Scene::load(&scene)
+                .and_then(|s| particle_worker(&s, &out, &run_id, threads, timeout, wait))
+        }),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
@@ -156,12 +182,25 @@ fn main() {
 }
 
 /// The fluid process: alone, or coupled to the particle process over shared memory.
-fn fluid_worker(scene: &Scene, out: &Path, run_id: &str, timeout: f64) -> Result<()> {
+/// A worker's `--wait`.
+fn wait_policy(name: &str) -> Result<exchange::Wait> {
+    exchange::Wait::from_name(name)
+        .with_context(|| format!("--wait must be poll or sleep, got {name:?}"))
+}
+
+fn fluid_worker(
+    scene: &Scene,
+    out: &Path,
+    run_id: &str,
+    timeout: f64,
+    wait: exchange::Wait,
+) -> Result<()> {
     let timeout = Duration::from_secs_f64(timeout);
     if scene.particles.is_none() {
         return fluid_process::run(scene, out, run_id, None, timeout, true);
     }
     let mut link = exchange::shm::ShmEnd::open(run_id, exchange::Side::Fluid, 1 << 16, timeout)?;
+    link.set_wait(wait);
     fluid_process::run(scene, out, run_id, Some(&mut link), timeout, true)
 }
 
@@ -172,6 +211,7 @@ fn particle_worker(
     run_id: &str,
     threads: usize,
     timeout: f64,
+    wait: exchange::Wait,
 ) -> Result<()> {
     if scene.fluid.is_none() {
         return particle_process::run(scene, out, run_id, threads);
@@ -185,6 +225,7 @@ fn particle_worker(
     pool.install(|| -> Result<()> {
         let mut link =
             exchange::shm::ShmEnd::open(run_id, exchange::Side::Particles, 1 << 16, timeout)?;
+        link.set_wait(wait);
         coupled_particles::serve::<particles::Plane>(scene, out, &mut link, timeout)
     })?;
     println!("done");
@@ -236,10 +277,18 @@ fn run(
     stall_timeout: f64,
     threads: usize,
     transport: &str,
+    exchange_wait: &str,
 ) -> Result<()> {
     if !(transport == "shm" || transport == "local") {
         anyhow::bail!("--transport must be shm or local, got {transport:?}");
     }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let wait = match exchange_wait {
+        "auto" if cores > threads => "poll",
+        "auto" => "sleep",
+        "poll" | "sleep" => exchange_wait,
+        _ => anyhow::bail!("--exchange-wait must be auto, poll or sleep, got {exchange_wait:?}"),
+    };
     if !(stall_timeout.is_finite() && stall_timeout > 0.0) {
         anyhow::bail!("--stall-timeout must be a positive number of seconds, got {stall_timeout}");
     }
@@ -267,7 +316,7 @@ fn run(
     let started = std::time::Instant::now();
     // A worker gives up waiting for its peer well before the supervisor gives up on it, so the
     // error that reaches the user is the worker's own.
-    let wait = format!("{}", 0.5 * stall_timeout);
+    let timeout = format!("{}", 0.5 * stall_timeout);
     let threads = threads.to_string();
     let (workers, per_step) = match (scene.fluid.is_some(), scene.particles.is_some()) {
         (true, false) => (vec![(supervise::Worker::Fluid, vec![])], "iterations"),
@@ -282,7 +331,12 @@ fn run(
             vec![
                 (
                     supervise::Worker::Fluid,
-                    vec!["--timeout".to_string(), wait.clone()],
+                    vec![
+                        "--timeout".to_string(),
+                        timeout.clone(),
+                        "--wait".to_string(),
+                        wait.to_string(),
+                    ],
                 ),
                 (
                     supervise::Worker::Particles,
@@ -290,7 +344,9 @@ fn run(
                         "--threads".to_string(),
                         threads,
                         "--timeout".to_string(),
-                        wait,
+                        timeout,
+                        "--wait".to_string(),
+                        wait.to_string(),
                     ],
                 ),
             ],

@@ -184,6 +184,9 @@ pub struct CouplingStats {
     pub particles_outside_fluid: usize,
     /// Node-iterations at which n_f was held at `particles.min_fluid_fraction`.
     pub fluid_fraction_limited: usize,
+    /// How the processes waited for each other (`run --exchange-wait`): "poll" or "sleep";
+    /// null when both solvers ran in one process.
+    pub exchange_wait: Option<&'static str>,
 }
 
 /// Momentum balance of fluid plus particles, per unit thickness (N s/m), from the end of the

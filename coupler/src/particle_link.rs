@@ -275,6 +275,11 @@ impl<'a> ParticleLink<'a> {
         Ok(h)
     }
 
+    /// How the transport waits for the particle process, if it is shared memory.
+    pub fn wait_policy(&self) -> Option<crate::exchange::Wait> {
+        self.link.wait_policy()
+    }
+
     /// Ends the exchange; returns what the particle process reports.
     pub fn shutdown(&mut self) -> Result<ParticleSide, FluidError> {
         self.outgoing.clear();

@@ -66,6 +66,22 @@ fn settling_disc_reaches_the_correlation_terminal_velocity_over_either_transport
         series,
         "the shared-memory transport must be lossless"
     );
+    // How the processes wait changes nothing but the time; a wrong choice is an error.
+    let (ok, err, sleeping) = run(&dir, &text, &["--exchange-wait", "sleep"]);
+    assert!(ok, "{err}");
+    assert_eq!(
+        std::fs::read_to_string(sleeping.join("series.csv")).unwrap(),
+        series
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(sleeping.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["coupling"]["exchange_wait"], "sleep");
+    let (ok, err, _) = run(&dir, &text, &["--exchange-wait", "fast"]);
+    assert!(
+        !ok && err.contains("--exchange-wait must be auto, poll or sleep"),
+        "{err}"
+    );
 }
 
 /// Kills the `role` worker of a long coupled run after it has written a few rows.

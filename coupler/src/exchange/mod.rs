@@ -39,6 +39,38 @@ pub enum ExchangeError {
     Ipc(String),
 }
 
+/// How a side waits for its peer's answer over shared memory.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Wait {
+    /// Poll (yielding the core between polls) until the answer comes: no wake-up latency, but
+    /// the waiting side keeps its core busy. For a machine with a core per process, like an MPI
+    /// rank's busy poll.
+    Poll,
+    /// Poll briefly, then sleep in the kernel until notified, polling again around an answer
+    /// the caller expects ([`Transport::expect_answer_in`]).
+    #[default]
+    Sleep,
+}
+
+impl Wait {
+    /// `poll` or `sleep`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Wait::Poll => "poll",
+            Wait::Sleep => "sleep",
+        }
+    }
+
+    /// From its [`name`](Wait::name).
+    pub fn from_name(name: &str) -> Option<Wait> {
+        match name {
+            "poll" => Some(Wait::Poll),
+            "sleep" => Some(Wait::Sleep),
+            _ => None,
+        }
+    }
+}
+
 /// Which side of the exchange an end is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Side {
@@ -93,6 +125,11 @@ pub trait Transport {
     /// process (about 50 µs on the sender's side and 80 µs on the receiver's on this
     /// machine). Without a hint, or away from it, a waiting side sleeps.
     fn expect_answer_in(&mut self, _after: Duration) {}
+
+    /// How this end waits, if it is a shared-memory end.
+    fn wait_policy(&self) -> Option<Wait> {
+        None
+    }
 
     /// Waits at most `timeout` for the next message and hands its checked payload to `read`
     /// where it lies (in shared memory, without a copy).

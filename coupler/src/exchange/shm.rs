@@ -6,7 +6,7 @@
 //! and otherwise gives up at its deadline.
 
 use super::protocol::PayloadWriter;
-use super::{check_written, protocol, ExchangeError, Header, Sequencer, Side, Transport};
+use super::{check_written, protocol, ExchangeError, Header, Sequencer, Side, Transport, Wait};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -62,6 +62,7 @@ pub struct ShmEnd {
     peer_seen: bool,
     /// The polling window of the next wait, from the hint (start, end after the wait begins).
     window: Option<(Duration, Duration)>,
+    wait: Wait,
 }
 
 fn ipc<E: std::fmt::Debug>(what: &str) -> impl Fn(E) -> ExchangeError + '_ {
@@ -143,11 +144,17 @@ impl ShmEnd {
             connect_timeout,
             peer_seen: false,
             window: None,
+            wait: Wait::Sleep,
         })
     }
 
     fn peer(&self) -> &'static str {
         self.side.peer().name()
+    }
+
+    /// How this end waits for answers (default [`Wait::Sleep`]).
+    pub fn set_wait(&mut self, wait: Wait) {
+        self.wait = wait;
     }
 }
 
@@ -229,6 +236,10 @@ impl Transport for ShmEnd {
         Ok(())
     }
 
+    fn wait_policy(&self) -> Option<Wait> {
+        Some(self.wait)
+    }
+
     fn expect_answer_in(&mut self, after: Duration) {
         let lead = after.mul_f64(POLL_LEAD).max(POLL_LEAD_MIN);
         let lag = after.mul_f64(POLL_LAG).max(POLL_LAG_MIN);
@@ -249,14 +260,14 @@ impl Transport for ShmEnd {
                 self.seq.check(&header, sample.payload())?;
                 read(&header, sample.payload());
                 self.peer_seen = true;
+                // The notification of a sample read while polling would wake the next sleep for
+                // nothing, and a side that only polls would pile them up in the socket.
+                self.listener
+                    .try_wait(|_| {})
+                    .map_err(ipc("taking the events"))?;
                 return Ok(header);
             }
             let elapsed = start.elapsed();
-            let in_window = window.is_some_and(|(from, to)| elapsed >= from && elapsed < to);
-            if elapsed < POLL_BEFORE_SLEEP || in_window {
-                std::thread::yield_now();
-                continue;
-            }
             if elapsed >= timeout {
                 return Err(ExchangeError::Timeout {
                     peer: self.peer(),
@@ -270,6 +281,11 @@ impl Transport for ShmEnd {
                 if self.peer_seen && self.incoming.dynamic_config().number_of_publishers() == 0 {
                     return Err(ExchangeError::PeerGone { peer: self.peer() });
                 }
+            }
+            let in_window = window.is_some_and(|(from, to)| elapsed >= from && elapsed < to);
+            if self.wait == Wait::Poll || elapsed < POLL_BEFORE_SLEEP || in_window {
+                std::thread::yield_now();
+                continue;
             }
             let mut wait = (timeout - elapsed).min(Duration::from_millis(250));
             if let Some((from, _)) = window.filter(|&(from, _)| elapsed < from) {
