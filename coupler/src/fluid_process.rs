@@ -6,7 +6,7 @@ use crate::coupled_particles::FieldsLayout;
 use crate::exchange::Transport;
 use crate::output::{
     self, CouplingStats, IterationStats, MomentumStats, PhaseSeconds, Row, Series, SolverStats,
-    Summary,
+    Summary, WaterVolume,
 };
 use crate::particle_link::{ParticleLink, ParticleSide};
 use crate::scene::Scene;
@@ -99,6 +99,15 @@ fn run_inner(
     summary.nodes.initial = solver.nodes.len();
     let v0 = solver.volume();
     summary.fluid_volume.initial = v0;
+    let mut node_volumes = Vec::new();
+    if link.is_some() {
+        let w0 = WaterVolume::of(&solver.nodes, &solver.mesh, &mut node_volumes);
+        summary.water_volume = Some(WaterVolume {
+            initial: w0,
+            r#final: w0,
+            max_relative_change: 0.0,
+        });
+    }
     let frames_dir = out.join("vtk");
     std::fs::create_dir_all(&frames_dir)
         .with_context(|| format!("creating {}", frames_dir.display()))?;
@@ -155,6 +164,11 @@ fn run_inner(
             vs.max_relative_change = vs.max_relative_change.max(((r.volume - v0) / v0).abs());
             if solver.t <= reference_time * (1.0 + 1e-12) {
                 vs.max_relative_change_to_reference_time = vs.max_relative_change;
+            }
+            if let Some(w) = &mut summary.water_volume {
+                w.r#final = WaterVolume::of(&solver.nodes, &solver.mesh, &mut node_volumes);
+                let change = ((w.r#final - w.initial) / w.initial).abs();
+                w.max_relative_change = w.max_relative_change.max(change);
             }
             let ns = &mut summary.nodes;
             ns.inserted += r.changes.inserted;

@@ -115,13 +115,13 @@ enum Role {
     },
 }
 
-/// The scene `cargo run --release` runs without arguments.
+/// The scene `cargo run --release` runs without arguments: particles falling into water.
 fn default_scene() -> PathBuf {
-    let here = Path::new("cases/dam_break.toml");
+    let here = Path::new("cases/particles_into_water.toml");
     if here.exists() {
         return here.to_path_buf();
     }
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/dam_break.toml")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/particles_into_water.toml")
 }
 
 fn main() {
@@ -435,6 +435,14 @@ fn print_summary(out: &Path, wall: f64) {
                 100.0 * phase("exchange") / total,
                 c["rollbacks"],
             );
+            let w = &s["water_volume"];
+            if let (Some(w0), Some(w1)) = (w["initial"].as_f64(), w["final"].as_f64()) {
+                println!(
+                    "  water volume (∫ n_f dV, without the particles) change {:+.3}% (max {:.3}%)",
+                    100.0 * (w1 / w0 - 1.0),
+                    100.0 * w["max_relative_change"].as_f64().unwrap_or(0.0),
+                );
+            }
             let m = &s["momentum"];
             if let Some(r) = m["residual_relative_to_particle_weight"].as_f64() {
                 println!(

@@ -127,8 +127,13 @@ pub struct Summary {
     pub rejected_attempts: usize,
     /// Steps whose remesh was skipped (nothing moved more than `remesh.skip_displacement`).
     pub remesh_skipped_steps: usize,
-    /// Fluid volume bookkeeping.
+    /// Fluid volume bookkeeping: the area of the fluid mesh (of the mixture, where there are
+    /// particles).
     pub fluid_volume: VolumeStats,
+    /// The water's own volume ∫ n_f dV (coupled scenes). The mesh's area grows by the volume
+    /// of the particles that enter the water; this does not.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub water_volume: Option<WaterVolume>,
     /// Node counts and node management.
     pub nodes: NodeStats,
     /// Sparse solver statistics.
@@ -146,6 +151,30 @@ pub struct Summary {
     pub momentum: Option<MomentumStats>,
     /// Final value of every probe.
     pub probes: serde_json::Map<String, serde_json::Value>,
+}
+
+/// The water's volume ∫ n_f dV = Σ_j n_f,j V_j over the nodes' representative volumes V_j.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct WaterVolume {
+    /// At t = 0, m² (per m in 2D).
+    pub initial: f64,
+    /// At the end, m².
+    #[serde(rename = "final")]
+    pub r#final: f64,
+    /// Largest |V − V₀| / V₀ over the steps.
+    pub max_relative_change: f64,
+}
+
+impl WaterVolume {
+    /// ∫ n_f dV of the fluid now; `scratch` holds the node volumes.
+    pub fn of(
+        nodes: &fluid::nodes::Nodes,
+        mesh: &fluid::mesh::Mesh,
+        scratch: &mut Vec<f64>,
+    ) -> f64 {
+        fluid::coupling::node_volumes(nodes, mesh, scratch);
+        scratch.iter().zip(&nodes.n_f).map(|(v, n)| v * n).sum()
+    }
 }
 
 /// Particle solver statistics.
@@ -334,6 +363,7 @@ impl Summary {
             rejected_attempts: 0,
             remesh_skipped_steps: 0,
             fluid_volume: VolumeStats::default(),
+            water_volume: None,
             nodes: NodeStats::default(),
             linear_solver: SolverStats::default(),
             particle_count: 0,

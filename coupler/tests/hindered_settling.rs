@@ -24,7 +24,7 @@ fn predicted(n_f: f64, literal: bool) -> f64 {
 
 /// Runs the suspension with `counts` discs per side and `closure`; returns the mean settling
 /// velocity and mean n_f over 0.08–0.18 s (after the start, before the bottom layer lands).
-/// (mean settling velocity, mean n_f at the particles, the momentum balance of summary.json).
+/// (mean settling velocity, mean n_f at the particles, summary.json).
 fn settle(counts: usize, closure: &str) -> (f64, f64, serde_json::Value) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let spacing = 0.1 / counts as f64;
@@ -70,7 +70,7 @@ fn settle(counts: usize, closure: &str) -> (f64, f64, serde_json::Value) {
     (
         -rows.iter().map(|r| r[kv]).sum::<f64>() / n,
         rows.iter().map(|r| r[kn]).sum::<f64>() / n,
-        summary["momentum"].clone(),
+        summary,
     )
 }
 
@@ -78,7 +78,8 @@ fn settle(counts: usize, closure: &str) -> (f64, f64, serde_json::Value) {
 fn hindered_settling_matches_the_closure_it_uses() {
     for counts in [22, 18] {
         for (closure, literal) in [("consistent", false), ("paper_literal", true)] {
-            let (v, n_f, momentum) = settle(counts, closure);
+            let (v, n_f, summary) = settle(counts, closure);
+            let momentum = &summary["momentum"];
             let expect = predicted(n_f, literal);
             println!(
                 "{counts}x{counts} discs, {closure}: n_f = {n_f:.4}, settling {v:.5} m/s, closure predicts {expect:.5} ({:+.2}%); single disc {:.5}",
@@ -101,6 +102,21 @@ fn hindered_settling_matches_the_closure_it_uses() {
                 100.0 * solves
             );
             assert!(total < 0.01, "momentum residual {total}");
+            // The water's own volume ∫ n_f dV: at t = 0 the mesh's area less the discs' (Eq. 2
+            // distributes each disc's whole volume over the nodes), and in the closed tank it
+            // changes only as much as the mesh's area does.
+            let (water, mesh) = (&summary["water_volume"], &summary["fluid_volume"]);
+            let discs = (counts * counts) as f64 * std::f64::consts::PI * 0.001f64.powi(2); // r = 1 mm
+            let w0 = water["initial"].as_f64().unwrap();
+            let a0 = mesh["initial"].as_f64().unwrap();
+            assert!(
+                (w0 - (a0 - discs)).abs() < 1e-12 * a0,
+                "{w0} against {}",
+                a0 - discs
+            );
+            let change = water["max_relative_change"].as_f64().unwrap();
+            println!("  water volume: largest change {:.3}%", 100.0 * change);
+            assert!(change < 0.01, "water volume change {change}");
         }
     }
 }
