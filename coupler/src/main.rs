@@ -30,42 +30,50 @@ use std::time::Duration;
 #[command(
     name = "coupler",
     version,
-    about = "PFEM fluid (and, later, DEM particle) co-simulation"
+    about = "PFEM fluid and DEM particle co-simulation"
 )]
 struct Cli {
     #[command(subcommand)]
     command: Option<Cmd>,
 }
 
+/// `coupler run`.
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Scene file (TOML), see cases/README.md.
+    scene: PathBuf,
+    /// Output folder (default out/<scene name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// No progress bar and no summary line.
+    #[arg(long)]
+    quiet: bool,
+    /// Seconds a solver process may stay silent before it is considered hung.
+    #[arg(long, default_value_t = 120.0)]
+    stall_timeout: f64,
+    /// Threads of the particle solver (results do not depend on it).
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+    /// Exchange of a coupled scene: `shm` (two processes over iceoryx2) or `local` (both
+    /// solvers in this process, for tests).
+    #[arg(long, default_value = "shm", hide = true)]
+    transport: String,
+    /// How the two solver processes of a coupled scene wait for each other: `poll` (busy,
+    /// without the wake-up latency of a sleeping process; it keeps a core busy), `sleep`
+    /// (in the kernel until notified), or `auto`: `poll` if the machine has a core for the
+    /// fluid process and each particle thread, else `sleep`.
+    #[arg(long, default_value = "auto")]
+    exchange_wait: String,
+    /// The particle solver: `native` (this project's DEM) or `liggghts` (LIGGGHTS 3.8
+    /// through its C library; needs the `liggghts` feature).
+    #[arg(long, default_value = "native")]
+    particles: String,
+}
+
 #[derive(Subcommand)]
 enum Cmd {
     /// Run a scene.
-    Run {
-        /// Scene file (TOML), see cases/README.md.
-        scene: PathBuf,
-        /// Output folder (default out/<scene name>).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// No progress bar and no summary line.
-        #[arg(long)]
-        quiet: bool,
-        /// Seconds a solver process may stay silent before it is considered hung.
-        #[arg(long, default_value_t = 120.0)]
-        stall_timeout: f64,
-        /// Threads of the particle solver (results do not depend on it).
-        #[arg(long, default_value_t = 1)]
-        threads: usize,
-        /// Exchange of a coupled scene: `shm` (two processes over iceoryx2) or `local` (both
-        /// solvers in this process, for tests).
-        #[arg(long, default_value = "shm", hide = true)]
-        transport: String,
-        /// How the two solver processes of a coupled scene wait for each other: `poll` (busy,
-        /// without the wake-up latency of a sleeping process; it keeps a core busy), `sleep`
-        /// (in the kernel until notified), or `auto`: `poll` if the machine has a core for the
-        /// fluid process and each particle thread, else `sleep`.
-        #[arg(long, default_value = "auto")]
-        exchange_wait: String,
-    },
+    Run(RunArgs),
     /// Check a scene file and exit.
     Check {
         /// Scene file (TOML).
@@ -112,6 +120,9 @@ enum Role {
         /// `poll` or `sleep` (see `run --exchange-wait`).
         #[arg(long, default_value = "sleep")]
         wait: String,
+        /// `native` or `liggghts` (see `run --particles`).
+        #[arg(long, default_value = "native")]
+        backend: String,
     },
 }
 
@@ -126,29 +137,19 @@ fn default_scene() -> PathBuf {
 
 fn main() {
     let cli = Cli::parse();
-    let result = match cli.command {
-        None => run(&default_scene(), None, false, 120.0, 1, "shm", "auto"),
-        Some(Cmd::Run {
-            scene,
-            out,
-            quiet,
-            stall_timeout,
-            threads,
-            transport,
-            exchange_wait,
-        }) => run(
-            &scene,
-            out,
-            quiet,
-            stall_timeout,
-            threads,
-            &transport,
-            &exchange_wait,
-        ),
-        Some(Cmd::Check { scene }) => Scene::load(&scene)
+    let command = cli.command.unwrap_or_else(|| {
+        // No arguments: `run` of the default scene, every option at its default.
+        let scene = default_scene().into_os_string();
+        Cli::parse_from(["coupler".into(), "run".into(), scene])
+            .command
+            .expect("a run command")
+    });
+    let result = match command {
+        Cmd::Run(args) => run(&args),
+        Cmd::Check { scene } => Scene::load(&scene)
             .and_then(|s| check_solvers(&s))
             .map(|_| println!("{}: ok", scene.display())),
-        Some(Cmd::Worker {
+        Cmd::Worker {
             role:
                 Role::Fluid {
                     scene,
@@ -157,10 +158,10 @@ fn main() {
                     timeout,
                     wait,
                 },
-        }) => wait_policy(&wait).and_then(|wait| {
+        } => wait_policy(&wait).and_then(|wait| {
             Scene::load(&scene).and_then(|s| fluid_worker(&s, &out, &run_id, timeout, wait))
         }),
-        Some(Cmd::Worker {
+        Cmd::Worker {
             role:
                 Role::Particles {
                     scene,
@@ -169,10 +170,12 @@ fn main() {
                     threads,
                     timeout,
                     wait,
+                    backend,
                 },
-        }) => wait_policy(&wait).and_then(|wait| {
+        } => wait_policy(&wait).and_then(|wait| {
+            let backend = particle_process::Backend::from_name(&backend)?;
             Scene::load(&scene)
-                .and_then(|s| particle_worker(&s, &out, &run_id, threads, timeout, wait))
+                .and_then(|s| particle_worker(&s, &out, &run_id, threads, timeout, wait, backend))
         }),
     };
     if let Err(e) = result {
@@ -212,10 +215,12 @@ fn particle_worker(
     threads: usize,
     timeout: f64,
     wait: exchange::Wait,
+    backend: particle_process::Backend,
 ) -> Result<()> {
     if scene.fluid.is_none() {
-        return particle_process::run(scene, out, run_id, threads);
+        return particle_process::run(scene, out, run_id, threads, backend);
     }
+    backend.check(scene)?;
     let timeout = Duration::from_secs_f64(timeout);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -270,15 +275,20 @@ fn check_solvers(scene: &Scene) -> Result<()> {
     Ok(())
 }
 
-fn run(
-    scene_path: &Path,
-    out: Option<PathBuf>,
-    quiet: bool,
-    stall_timeout: f64,
-    threads: usize,
-    transport: &str,
-    exchange_wait: &str,
-) -> Result<()> {
+fn run(args: &RunArgs) -> Result<()> {
+    let RunArgs {
+        scene: scene_path,
+        out,
+        quiet,
+        stall_timeout,
+        threads,
+        transport,
+        exchange_wait,
+        particles,
+    } = args;
+    let (out, quiet, stall_timeout, threads) = (out.clone(), *quiet, *stall_timeout, *threads);
+    let exchange_wait = exchange_wait.as_str();
+    let backend = particle_process::Backend::from_name(particles)?;
     if !(transport == "shm" || transport == "local") {
         anyhow::bail!("--transport must be shm or local, got {transport:?}");
     }
@@ -297,6 +307,7 @@ fn run(
     }
     let scene = Scene::load(scene_path)?;
     check_solvers(&scene)?;
+    backend.check(&scene)?;
     let out = out.unwrap_or_else(|| Path::new("out").join(scene.name()));
     std::fs::create_dir_all(&out)
         .with_context(|| format!("creating output folder {}", out.display()))?;
@@ -323,7 +334,12 @@ fn run(
         (false, _) => (
             vec![(
                 supervise::Worker::Particles,
-                vec!["--threads".to_string(), threads],
+                vec![
+                    "--threads".to_string(),
+                    threads,
+                    "--backend".to_string(),
+                    backend.name().to_string(),
+                ],
             )],
             "DEM steps",
         ),
@@ -347,6 +363,8 @@ fn run(
                         timeout,
                         "--wait".to_string(),
                         wait.to_string(),
+                        "--backend".to_string(),
+                        backend.name().to_string(),
                     ],
                 ),
             ],

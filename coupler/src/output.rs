@@ -190,6 +190,9 @@ pub struct ParticleStats {
     pub neighbour_builds: u64,
     /// Worker threads of the particle solver.
     pub threads: usize,
+    /// Which code advanced the particles: `native` or `liggghts` (whose neighbour builds are
+    /// not counted: 0).
+    pub backend: &'static str,
     /// Particles times DEM steps per second of the `dem` phase.
     pub particle_steps_per_second: f64,
 }

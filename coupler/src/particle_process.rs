@@ -11,17 +11,88 @@ use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
-/// Runs the particles of `scene` with `threads` worker threads, writing into `out`.
-/// `summary.json` is written on every path.
-pub fn run(scene: &Scene, out: &Path, run_id: &str, threads: usize) -> Result<()> {
+/// Which code advances the particles (`coupler run --particles`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Backend {
+    /// This project's DEM (`particles::Dem`).
+    Native,
+    /// LIGGGHTS 3.8 through its C library (feature `liggghts`).
+    Liggghts,
+}
+
+impl Backend {
+    /// `native` or `liggghts`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Native => "native",
+            Backend::Liggghts => "liggghts",
+        }
+    }
+
+    /// From its [`name`](Backend::name).
+    pub fn from_name(name: &str) -> Result<Backend> {
+        match name {
+            "native" => Ok(Backend::Native),
+            "liggghts" => Ok(Backend::Liggghts),
+            _ => anyhow::bail!("--particles must be native or liggghts, got {name:?}"),
+        }
+    }
+
+    /// Whether this backend can run the particles of `scene`: the first field that asks for
+    /// something it cannot do, as an error, before anything starts.
+    pub fn check(self, scene: &Scene) -> Result<()> {
+        let Some(cfg) = &scene.particles else {
+            return Ok(());
+        };
+        match self {
+            Backend::Native => Ok(()),
+            #[cfg(feature = "liggghts")]
+            Backend::Liggghts => {
+                particles::liggghts::check(cfg, scene.dimension, scene.fluid.is_some())
+                    .context("invalid scene for the LIGGGHTS backend")
+            }
+            #[cfg(not(feature = "liggghts"))]
+            Backend::Liggghts => {
+                let _ = cfg;
+                anyhow::bail!(
+                    "this coupler was built without the LIGGGHTS backend: build it with \
+                     `--features liggghts` (it links libliggghts; `bash scripts/setup` installs it)"
+                )
+            }
+        }
+    }
+}
+
+/// Advances the particles to a time; returns the DEM steps taken.
+type Advance<'a, S> = Box<dyn FnMut(&mut Dem<S>, f64) -> Result<u64> + 'a>;
+
+/// Runs the particles of `scene` with `backend` (and `threads` worker threads for the native
+/// one), writing into `out`. `summary.json` is written on every path.
+pub fn run(
+    scene: &Scene,
+    out: &Path,
+    run_id: &str,
+    threads: usize,
+    backend: Backend,
+) -> Result<()> {
     let started = Instant::now();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .context("cannot start the particle solver's threads")?;
-    let result = pool.install(|| match scene.dimension {
-        2 => run_in::<Plane>(scene, out, run_id, threads, started),
-        _ => run_in::<Space3>(scene, out, run_id, threads, started),
+    let result = pool.install(|| match (scene.dimension, backend) {
+        (2, Backend::Native) => {
+            run_in::<Plane>(scene, out, run_id, threads, started, backend, native)
+        }
+        (_, Backend::Native) => {
+            run_in::<Space3>(scene, out, run_id, threads, started, backend, native)
+        }
+        (_, Backend::Liggghts) => {
+            backend.check(scene)?;
+            run_in::<Space3>(scene, out, run_id, 1, started, backend, |dem| {
+                liggghts_advance(scene, dem, out)
+            })
+        }
     });
     if let Err(e) = &result {
         if !out.join("summary.json").exists() {
@@ -42,18 +113,55 @@ pub fn build<S: Space>(scene: &Scene) -> Result<Dem<S>> {
     cfg.build::<S>(&scene.gravity).context("invalid scene")
 }
 
-fn run_in<S: Space>(
+/// The native DEM advancing itself.
+fn native<'a, S: Space>(_: &Dem<S>) -> Result<Advance<'a, S>> {
+    Ok(Box::new(
+        |dem: &mut Dem<S>, t| Ok(dem.advance_to(t)? as u64),
+    ))
+}
+
+/// LIGGGHTS set up from the native solver's initial particles, advancing them in its place.
+#[cfg(feature = "liggghts")]
+fn liggghts_advance<'a>(
+    scene: &Scene,
+    dem: &Dem<Space3>,
+    out: &Path,
+) -> Result<Advance<'a, Space3>> {
+    let cfg = scene
+        .particles
+        .as_ref()
+        .context("the scene has no particles")?;
+    let mut lig = particles::liggghts::LiggghtsDem::new(cfg, dem, &out.join("liggghts.log"))?;
+    Ok(Box::new(move |dem: &mut Dem<Space3>, t| {
+        Ok(lig.advance_to(dem, t)?)
+    }))
+}
+
+#[cfg(not(feature = "liggghts"))]
+fn liggghts_advance<'a>(
+    scene: &Scene,
+    _dem: &Dem<Space3>,
+    _out: &Path,
+) -> Result<Advance<'a, Space3>> {
+    Backend::Liggghts.check(scene)?;
+    unreachable!("the check fails without the feature")
+}
+
+fn run_in<'a, S: Space>(
     scene: &Scene,
     out: &Path,
     run_id: &str,
     threads: usize,
     started: Instant,
+    backend: Backend,
+    make_advance: impl FnOnce(&Dem<S>) -> Result<Advance<'a, S>>,
 ) -> Result<()> {
     let cfg = scene
         .particles
         .as_ref()
         .context("the scene has no particles")?;
     let mut dem = build::<S>(scene)?;
+    let mut advance = make_advance(&dem)?;
     let names = scene.probe_names();
     let name_refs: Vec<&str> = names.iter().map(String::as_str).collect();
     let mut series = Series::create(out, &name_refs)?;
@@ -93,7 +201,7 @@ fn run_in<S: Space>(
             let target = (k as f64 * step).min(t_end);
             let t0 = Instant::now();
             let t_before = dem.time();
-            let n = dem.advance_to(target)?;
+            let n = advance(&mut dem, target)?;
             dem_seconds += t0.elapsed().as_secs_f64();
             substeps += n as u64;
             summary.steps += 1;
@@ -146,6 +254,7 @@ fn run_in<S: Space>(
         dem_steps: substeps,
         neighbour_builds: dem.state.neighbours.builds,
         threads,
+        backend: backend.name(),
         particle_steps_per_second: if dem_seconds > 0.0 {
             n * substeps as f64 / dem_seconds
         } else {

@@ -160,3 +160,23 @@ fn killing_the_fluid_process_is_reported_and_leaves_readable_output() {
     // What was written so far stays readable: a header and whole rows.
     assert_whole_rows(&k.out, 2);
 }
+
+/// A particle solver that does not exist is one error naming the flag, before any output.
+#[test]
+fn an_unknown_particle_backend_is_an_error() {
+    let dir = temp_dir("backend");
+    std::fs::write(dir.join("scene.toml"), TANK).unwrap();
+    let o = coupler()
+        .args(["run", "--quiet", "--particles", "yade", "--out"])
+        .arg(dir.join("out"))
+        .arg(dir.join("scene.toml"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--particles must be native or liggghts"),
+        "{err}"
+    );
+    assert!(!dir.join("out").exists());
+}

@@ -13,6 +13,7 @@
 //! - [`config`]: the scene's `[particles]` table, validated into a solver.
 //! - [`probes`]: `series.csv` columns.
 //! - [`vtk`]: `.vtp` frames for ParaView.
+//! - `liggghts` (feature `liggghts`): LIGGGHTS 3.8 as a backend, through its C library.
 #![warn(missing_docs)]
 
 /// `Clone` for a state struct generic over the space, whose `clone_from` reuses every field's
@@ -42,6 +43,8 @@ pub mod contact;
 pub mod dem;
 mod error;
 pub mod fluid_forces;
+#[cfg(feature = "liggghts")]
+pub mod liggghts;
 pub mod material;
 pub mod neighbours;
 pub mod particles;

@@ -20,7 +20,7 @@ use std::process::Command;
 use std::time::Instant;
 use validation::dem::load_case;
 use validation::plot::{lines, Curve};
-use validation::workspace_root;
+use validation::{median, workspace_root};
 
 #[derive(Parser)]
 struct Args {
@@ -147,16 +147,6 @@ fn liggghts(dt: f64, t_end: f64, work: &Path) -> Result<Run> {
         z_cm,
         steps,
     })
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
 }
 
 fn main() -> Result<()> {

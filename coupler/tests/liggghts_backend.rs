@@ -1,0 +1,118 @@
+//! The LIGGGHTS particle backend (`coupler run --particles liggghts`, feature `liggghts`)
+//! against the native DEM and against a plain `liggghts -in` run of the same setup; scenes it
+//! cannot run are refused before anything starts.
+#![cfg(feature = "liggghts")]
+
+mod common;
+
+use common::{run_scene, temp_dir};
+use std::path::Path;
+
+/// (t, z_cm, kinetic energy) rows of a particle run's `series.csv`.
+fn z_and_ke(out: &Path) -> Vec<(f64, f64, f64)> {
+    let text = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (kz, ke) = (col("z_cm"), col("particle_kinetic_energy"));
+    lines
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            (v[0], v[kz], v[ke])
+        })
+        .collect()
+}
+
+/// The settling bed of the DEM issue (2,000 spheres, 0.5 s) on both backends: the centre of
+/// mass within 1% of each other at every output (measured: 0.34%), the kinetic energy the same
+/// history while the bed falls (to 1% up to 0.1 s, before contacts spread), and the LIGGGHTS
+/// backend within 0.5% of the recorded plain LIGGGHTS run at every millisecond (measured:
+/// 0.07%; the two set the atoms up through different commands, so they are not bit-equal).
+#[test]
+fn settling_bed_agrees_across_backends_and_with_plain_liggghts() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let text = std::fs::read_to_string(root.join("cases/settling_bed.toml")).unwrap();
+    let dir = temp_dir("liggghts", "bed");
+    let (ok, err, native) = run_scene(&dir, &text, &[]);
+    assert!(ok, "{err}");
+    let (ok, err, lig) = run_scene(&dir, &text, &["--particles", "liggghts"]);
+    assert!(ok, "{err}");
+    let (a, b) = (z_and_ke(&native), z_and_ke(&lig));
+    assert_eq!(a.len(), b.len());
+    let mut worst = 0.0f64;
+    for (p, q) in a.iter().zip(&b) {
+        assert!((p.0 - q.0).abs() < 1e-12);
+        worst = worst.max((q.1 / p.1 - 1.0).abs());
+        if p.0 <= 0.1 + 1e-9 && p.2 > 0.0 {
+            assert!(
+                (q.2 / p.2 - 1.0).abs() < 0.01,
+                "KE at t = {}: {} against {}",
+                p.0,
+                q.2,
+                p.2
+            );
+        }
+    }
+    println!(
+        "z_cm: largest difference between the backends {:.3}%",
+        100.0 * worst
+    );
+    assert!(worst < 0.01);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(lig.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["particles"]["backend"], "liggghts");
+    assert_eq!(summary["status"], "completed");
+    // The recorded plain run: validation/liggghts/settling_bed.in.
+    let reference =
+        std::fs::read_to_string(root.join("validation/liggghts/out/settling_bed_series.csv"))
+            .unwrap();
+    let mut matched = 0;
+    let mut worst = 0.0f64;
+    for line in reference.lines().skip(1) {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        if let Some(q) = b.iter().find(|q| (q.0 - v[0]).abs() < 1e-9) {
+            worst = worst.max((q.1 / v[1] - 1.0).abs());
+            matched += 1;
+        }
+    }
+    println!(
+        "z_cm: largest difference to plain LIGGGHTS {:.3}% over {matched} rows",
+        100.0 * worst
+    );
+    assert_eq!(matched, b.len());
+    assert!(worst < 0.005);
+}
+
+/// A scene the backend cannot run is one error naming the field, before any output.
+#[test]
+fn what_liggghts_cannot_do_is_refused_before_the_run() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let bed = std::fs::read_to_string(root.join("cases/settling_bed.toml")).unwrap();
+    let cases = [
+        (
+            "tilted",
+            bed.replacen("normal = [1.0, 0.0, 0.0]", "normal = [1.0, 0.0, 0.1]", 1),
+            "particles.walls[1].normal",
+        ),
+        (
+            "linear",
+            bed.replace(
+                "contact = { model = \"hertz\" }",
+                "contact = { model = \"linear\", normal_stiffness = 1e3 }",
+            ),
+            "particles.contact.model",
+        ),
+        (
+            "coupled",
+            std::fs::read_to_string(root.join("cases/settling_disc.toml")).unwrap(),
+            "does not couple to the fluid yet",
+        ),
+    ];
+    for (name, text, needle) in cases {
+        let dir = temp_dir("liggghts", name);
+        let (ok, err, out) = run_scene(&dir, &text, &["--particles", "liggghts"]);
+        assert!(!ok, "{name} ran");
+        assert!(err.contains(needle), "{name}: {err}");
+        assert!(!out.join("series.csv").exists(), "{name} wrote output");
+    }
+}

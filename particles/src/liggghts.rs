@@ -1,0 +1,445 @@
+//! LIGGGHTS 3.8 as a particle backend, driven through its C library (`libliggghts`, feature
+//! `liggghts`). The scene is checked and translated into LIGGGHTS commands from typed values:
+//! an invalid command makes LIGGGHTS exit the whole process without a message, so nothing
+//! reaches it that has not been checked here first. The native solver built from the same
+//! scene holds the initial particles (lattices, jitter, seeds) and, after every advance, the
+//! state LIGGGHTS computed, so probes and VTK frames are the same code for both backends.
+//!
+//! What runs so far: dry 3D scenes of spheres with the Hertz–Mindlin law, one material and
+//! fixed axis-aligned planes. Everything else is refused before the run starts, with the field
+//! that asks for it ([`check`]).
+
+use crate::config::{DemConfig, WallConfig};
+use crate::contact::ContactLaw;
+use crate::particles::Class;
+use crate::probes::ParticleProbe;
+use crate::space::{Space, Space3};
+use crate::Dem;
+use nalgebra::Vector3;
+use std::ffi::{c_char, c_int, c_void, CString};
+use std::path::Path;
+use thiserror::Error;
+
+/// What can go wrong with the LIGGGHTS backend.
+#[derive(Debug, Error)]
+pub enum LiggghtsError {
+    /// The scene asks for something this backend cannot do (yet).
+    #[error("`{field}`: the LIGGGHTS backend {message}")]
+    Unsupported {
+        /// Dotted path of the scene field.
+        field: String,
+        /// What it cannot do.
+        message: String,
+    },
+    /// The library did not start or answer as expected.
+    #[error("LIGGGHTS: {0}")]
+    Library(String),
+}
+
+fn unsupported(field: impl Into<String>, message: impl Into<String>) -> LiggghtsError {
+    LiggghtsError::Unsupported {
+        field: field.into(),
+        message: message.into(),
+    }
+}
+
+/// The functions of `/usr/include/liggghts/library.h` that we use, declared here: the header
+/// includes `mpi.h`, which `libliggghts-dev` does not install.
+mod ffi {
+    use super::{c_char, c_int, c_void};
+    #[link(name = "liggghts")]
+    extern "C" {
+        pub fn lammps_open_no_mpi(argc: c_int, argv: *mut *mut c_char, ptr: *mut *mut c_void);
+        pub fn lammps_close(ptr: *mut c_void);
+        pub fn lammps_command(ptr: *mut c_void, cmd: *const c_char) -> *mut c_char;
+        pub fn lammps_get_natoms(ptr: *mut c_void) -> c_int;
+        pub fn lammps_gather_atoms(
+            ptr: *mut c_void,
+            name: *const c_char,
+            kind: c_int,
+            count: c_int,
+            data: *mut c_void,
+        );
+        pub fn lammps_scatter_atoms(
+            ptr: *mut c_void,
+            name: *const c_char,
+            kind: c_int,
+            count: c_int,
+            data: *mut c_void,
+        );
+    }
+}
+
+/// `lammps_gather_atoms` type code of doubles.
+const DOUBLE: c_int = 1;
+
+/// One LIGGGHTS instance. Its screen output is off (the particle process's standard output
+/// carries the progress protocol); its log goes to a file.
+struct Library {
+    handle: *mut c_void,
+}
+
+impl Library {
+    fn open(log: &Path) -> Result<Library, LiggghtsError> {
+        let log = log
+            .to_str()
+            .filter(|s| !s.contains(char::is_whitespace))
+            .ok_or_else(|| {
+                LiggghtsError::Library(format!(
+                    "the log path {} must be UTF-8 without spaces",
+                    log.display()
+                ))
+            })?;
+        let args: Vec<CString> = ["liggghts", "-screen", "none", "-echo", "none", "-log", log]
+            .iter()
+            .map(|a| CString::new(*a).expect("no NUL"))
+            .collect();
+        let mut argv: Vec<*mut c_char> = args.iter().map(|a| a.as_ptr() as *mut c_char).collect();
+        let mut handle = std::ptr::null_mut();
+        // SAFETY: argv holds `args.len()` valid C strings that outlive the call; LIGGGHTS
+        // copies what it keeps.
+        unsafe { ffi::lammps_open_no_mpi(argv.len() as c_int, argv.as_mut_ptr(), &mut handle) };
+        if handle.is_null() {
+            return Err(LiggghtsError::Library("lammps_open_no_mpi failed".into()));
+        }
+        Ok(Library { handle })
+    }
+
+    /// Runs one command. Only commands built in this module from checked values come here.
+    fn command(&mut self, cmd: &str) {
+        let c = CString::new(cmd).expect("commands are built without NUL");
+        // SAFETY: the handle is open; the string is valid for the call.
+        unsafe { ffi::lammps_command(self.handle, c.as_ptr()) };
+    }
+
+    fn natoms(&self) -> usize {
+        // SAFETY: the handle is open.
+        unsafe { ffi::lammps_get_natoms(self.handle) as usize }
+    }
+
+    /// `count` doubles per atom of per-atom quantity `name`, in atom id order.
+    fn gather(&self, name: &str, count: usize, out: &mut Vec<f64>) {
+        out.resize(self.natoms() * count, 0.0);
+        let c = CString::new(name).expect("no NUL");
+        // SAFETY: `out` holds natoms × count doubles, as LIGGGHTS writes them.
+        unsafe {
+            ffi::lammps_gather_atoms(
+                self.handle,
+                c.as_ptr(),
+                DOUBLE,
+                count as c_int,
+                out.as_mut_ptr() as *mut c_void,
+            )
+        };
+    }
+
+    /// Sets per-atom quantity `name` from `data` (`count` doubles per atom, in id order).
+    fn scatter(&mut self, name: &str, count: usize, data: &mut [f64]) {
+        assert_eq!(data.len(), self.natoms() * count, "one value set per atom");
+        let c = CString::new(name).expect("no NUL");
+        // SAFETY: `data` holds natoms × count doubles, as LIGGGHTS reads them.
+        unsafe {
+            ffi::lammps_scatter_atoms(
+                self.handle,
+                c.as_ptr(),
+                DOUBLE,
+                count as c_int,
+                data.as_mut_ptr() as *mut c_void,
+            )
+        };
+    }
+}
+
+impl Drop for Library {
+    fn drop(&mut self) {
+        // SAFETY: the handle is open and closed once.
+        unsafe { ffi::lammps_close(self.handle) };
+    }
+}
+
+/// Whether LIGGGHTS can run the particles of a scene of dimension `dim`: the first field that
+/// asks for something it cannot do, as an error.
+pub fn check(cfg: &DemConfig, dim: u32, coupled: bool) -> Result<(), LiggghtsError> {
+    if coupled {
+        return Err(unsupported(
+            "particles",
+            "does not couple to the fluid yet: use `--particles native` for scenes with a fluid",
+        ));
+    }
+    if dim != 3 {
+        return Err(unsupported(
+            "dimension",
+            "runs 3D scenes only for now (LIGGGHTS' discs take the sphere's Hertz law and a \
+             cylinder's mass, see ../shared/FACTS.md)",
+        ));
+    }
+    if !matches!(cfg.contact, ContactLaw::Hertz) {
+        return Err(unsupported(
+            "particles.contact.model",
+            "supports `hertz` only for now",
+        ));
+    }
+    if cfg.materials.len() != 1 {
+        return Err(unsupported(
+            "particles.materials",
+            "supports one material for now",
+        ));
+    }
+    if cfg.materials[0].rolling_friction != 0.0 {
+        return Err(unsupported(
+            "particles.materials[0].rolling_friction",
+            "has no rolling resistance of ours (LIGGGHTS' `cdt` and `epsd` models differ)",
+        ));
+    }
+    let classes = cfg
+        .lattice
+        .iter()
+        .map(|l| (l.class, "lattice"))
+        .chain(cfg.single.iter().map(|s| (s.class, "single")));
+    for (k, (class, kind)) in classes.enumerate() {
+        if class != Class::Macroscopic {
+            return Err(unsupported(
+                format!("particles.{kind}[{k}].class"),
+                "runs macroscopic particles only",
+            ));
+        }
+    }
+    for (k, w) in cfg.walls.iter().enumerate() {
+        let field = format!("particles.walls[{k}]");
+        match w {
+            WallConfig::Plane {
+                normal, velocity, ..
+            } => {
+                if velocity
+                    .as_ref()
+                    .is_some_and(|v| v.iter().any(|c| *c != 0.0))
+                {
+                    return Err(unsupported(
+                        format!("{field}.velocity"),
+                        "has fixed walls only for now",
+                    ));
+                }
+                if axis_of(normal).is_none() {
+                    return Err(unsupported(
+                        format!("{field}.normal"),
+                        "has planes normal to x, y or z only (`fix wall/gran ... primitive`)",
+                    ));
+                }
+            }
+            _ => {
+                return Err(unsupported(
+                    format!("{field}.kind"),
+                    "has plane walls only for now",
+                ))
+            }
+        }
+    }
+    for (k, p) in cfg.probes.iter().enumerate() {
+        if matches!(p, ParticleProbe::ContactTime { .. }) {
+            return Err(unsupported(
+                format!("particles.probes[{k}]"),
+                "does not report contact times",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The axis (0, 1, 2) a normal lies along, if it does.
+fn axis_of(normal: &[f64]) -> Option<usize> {
+    let n = normal.iter().map(|c| c * c).sum::<f64>().sqrt();
+    (0..normal.len()).find(|&k| (normal[k].abs() - n).abs() <= 1e-12 * n)
+}
+
+/// A number as LIGGGHTS reads it back exactly.
+fn num(x: f64) -> String {
+    format!("{x:e}")
+}
+
+/// The particles of a scene, run by LIGGGHTS.
+pub struct LiggghtsDem {
+    lib: Library,
+    dt: f64,
+    steps: u64,
+    scratch: Vec<f64>,
+}
+
+impl LiggghtsDem {
+    /// Sets LIGGGHTS up with the scene's particles as the native solver `dem` built them (its
+    /// time step, positions, velocities, radii, masses), logging to `log`.
+    pub fn new(
+        cfg: &DemConfig,
+        dem: &Dem<Space3>,
+        log: &Path,
+    ) -> Result<LiggghtsDem, LiggghtsError> {
+        check(cfg, 3, false)?;
+        let mut lib = Library::open(log)?;
+        let p = dem.particles();
+        let m = &cfg.materials[0];
+        // A box around the particles and the wall points; shrink-wrapped boundaries (`m`)
+        // follow the particles beyond it.
+        let (mut lo, mut hi) = (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(-f64::INFINITY),
+        );
+        for i in 0..p.len() {
+            lo = lo.inf(&(p.x[i] - Vector3::repeat(p.radius[i])));
+            hi = hi.sup(&(p.x[i] + Vector3::repeat(p.radius[i])));
+        }
+        for w in &cfg.walls {
+            if let WallConfig::Plane { point, normal, .. } = w {
+                let k = axis_of(normal).expect("checked");
+                lo[k] = lo[k].min(point[k]);
+                hi[k] = hi[k].max(point[k]);
+            }
+        }
+        let margin = 0.05 * (hi - lo).max();
+        let (lo, hi) = (lo.add_scalar(-margin), hi.add_scalar(margin));
+        let skin = dem.state.neighbours.skin;
+        let g = dem.gravity;
+        let mut commands = vec![
+            "atom_style granular".to_string(),
+            "atom_modify map array".into(),
+            "boundary m m m".into(),
+            "newton off".into(),
+            "communicate single vel yes".into(),
+            "units si".into(),
+            format!(
+                "region domain block {} {} {} {} {} {} units box",
+                num(lo.x),
+                num(hi.x),
+                num(lo.y),
+                num(hi.y),
+                num(lo.z),
+                num(hi.z)
+            ),
+            "create_box 1 domain".into(),
+            format!("neighbor {} bin", num(skin)),
+            "neigh_modify delay 0".into(),
+            format!(
+                "fix m1 all property/global youngsModulus peratomtype {}",
+                num(m.youngs_modulus)
+            ),
+            format!(
+                "fix m2 all property/global poissonsRatio peratomtype {}",
+                num(m.poisson_ratio)
+            ),
+            format!(
+                "fix m3 all property/global coefficientRestitution peratomtypepair 1 {}",
+                num(m.restitution)
+            ),
+            format!(
+                "fix m4 all property/global coefficientFriction peratomtypepair 1 {}",
+                num(m.friction)
+            ),
+            "pair_style gran model hertz tangential history".into(),
+            "pair_coeff * *".into(),
+            format!("timestep {}", num(dem.dt)),
+        ];
+        for i in 0..p.len() {
+            commands.push(format!(
+                "create_atoms 1 single {} {} {} units box",
+                num(p.x[i].x),
+                num(p.x[i].y),
+                num(p.x[i].z)
+            ));
+        }
+        for c in &commands {
+            lib.command(c);
+        }
+        if lib.natoms() != p.len() {
+            return Err(LiggghtsError::Library(format!(
+                "{} atoms created for {} particles",
+                lib.natoms(),
+                p.len()
+            )));
+        }
+        // Radii, masses (ρ × the sphere's volume, as ours) and velocities per atom.
+        let mut radius: Vec<f64> = p.radius.clone();
+        lib.scatter("radius", 1, &mut radius);
+        let mut mass: Vec<f64> = p.mass.clone();
+        lib.scatter("rmass", 1, &mut mass);
+        let mut density: Vec<f64> = (0..p.len())
+            .map(|i| p.mass[i] / Space3::volume(p.radius[i]))
+            .collect();
+        lib.scatter("density", 1, &mut density);
+        let mut v: Vec<f64> = p.v.iter().flat_map(|v| [v.x, v.y, v.z]).collect();
+        lib.scatter("v", 3, &mut v);
+        let mut w: Vec<f64> = p.w.iter().flat_map(|w| [w.x, w.y, w.z]).collect();
+        lib.scatter("omega", 3, &mut w);
+        let gn = g.norm();
+        let mut tail = Vec::new();
+        if gn > 0.0 {
+            let d = g / gn;
+            tail.push(format!(
+                "fix gravity all gravity {} vector {} {} {}",
+                num(gn),
+                num(d.x),
+                num(d.y),
+                num(d.z)
+            ));
+        }
+        for (k, w) in cfg.walls.iter().enumerate() {
+            if let WallConfig::Plane { point, normal, .. } = w {
+                let axis = axis_of(normal).expect("checked");
+                tail.push(format!(
+                    "fix wall{k} all wall/gran model hertz tangential history primitive type 1 {}plane {}",
+                    ["x", "y", "z"][axis],
+                    num(point[axis])
+                ));
+            }
+        }
+        tail.push("fix integrate all nve/sphere".into());
+        for c in &tail {
+            lib.command(c);
+        }
+        Ok(LiggghtsDem {
+            lib,
+            dt: dem.dt,
+            steps: 0,
+            scratch: Vec::new(),
+        })
+    }
+
+    /// Advances to time `t` (in whole steps of the native solver's `dt`) and copies positions,
+    /// velocities and spins into `dem`, whose time becomes LIGGGHTS'. Returns the steps run.
+    pub fn advance_to(&mut self, dem: &mut Dem<Space3>, t: f64) -> Result<u64, LiggghtsError> {
+        let target = (t / self.dt).round() as u64;
+        let n = target.saturating_sub(self.steps);
+        if n > 0 {
+            // The first run sets up neighbour lists and forces; later ones continue without
+            // (a chain of `pre no post no` runs equals one long run, ../shared/FACTS.md).
+            let cmd = if self.steps == 0 {
+                format!("run {n} post no")
+            } else {
+                format!("run {n} pre no post no")
+            };
+            self.lib.command(&cmd);
+            self.steps = target;
+        }
+        if self.lib.natoms() != dem.particles().len() {
+            return Err(LiggghtsError::Library(format!(
+                "{} atoms left of {} (particles lost from the domain)",
+                self.lib.natoms(),
+                dem.particles().len()
+            )));
+        }
+        let s = &mut self.scratch;
+        let p = &mut dem.state.particles;
+        self.lib.gather("x", 3, s);
+        for (x, c) in p.x.iter_mut().zip(s.chunks_exact(3)) {
+            *x = Vector3::new(c[0], c[1], c[2]);
+        }
+        self.lib.gather("v", 3, s);
+        for (v, c) in p.v.iter_mut().zip(s.chunks_exact(3)) {
+            *v = Vector3::new(c[0], c[1], c[2]);
+        }
+        self.lib.gather("omega", 3, s);
+        for (w, c) in p.w.iter_mut().zip(s.chunks_exact(3)) {
+            *w = Vector3::new(c[0], c[1], c[2]);
+        }
+        dem.state.t = self.steps as f64 * self.dt;
+        dem.state.steps = self.steps;
+        Ok(n)
+    }
+}
