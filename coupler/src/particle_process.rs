@@ -87,6 +87,12 @@ pub fn run(
         (_, Backend::Native) => {
             run_in::<Space3>(scene, out, run_id, threads, started, backend, native)
         }
+        (2, Backend::Liggghts) => {
+            backend.check(scene)?;
+            run_in::<Plane>(scene, out, run_id, 1, started, backend, |dem| {
+                liggghts_advance(scene, dem, out)
+            })
+        }
         (_, Backend::Liggghts) => {
             backend.check(scene)?;
             run_in::<Space3>(scene, out, run_id, 1, started, backend, |dem| {
@@ -122,27 +128,27 @@ fn native<'a, S: Space>(_: &Dem<S>) -> Result<Advance<'a, S>> {
 
 /// LIGGGHTS set up from the native solver's initial particles, advancing them in its place.
 #[cfg(feature = "liggghts")]
-fn liggghts_advance<'a>(
+fn liggghts_advance<'a, S: Space>(
     scene: &Scene,
-    dem: &Dem<Space3>,
+    dem: &Dem<S>,
     out: &Path,
-) -> Result<Advance<'a, Space3>> {
+) -> Result<Advance<'a, S>> {
     let cfg = scene
         .particles
         .as_ref()
         .context("the scene has no particles")?;
     let mut lig = particles::liggghts::LiggghtsDem::new(cfg, dem, &out.join("liggghts.log"))?;
-    Ok(Box::new(move |dem: &mut Dem<Space3>, t| {
+    Ok(Box::new(move |dem: &mut Dem<S>, t| {
         Ok(lig.advance_to(dem, t)?)
     }))
 }
 
 #[cfg(not(feature = "liggghts"))]
-fn liggghts_advance<'a>(
+fn liggghts_advance<'a, S: Space>(
     scene: &Scene,
-    _dem: &Dem<Space3>,
+    _dem: &Dem<S>,
     _out: &Path,
-) -> Result<Advance<'a, Space3>> {
+) -> Result<Advance<'a, S>> {
     Backend::Liggghts.check(scene)?;
     unreachable!("the check fails without the feature")
 }

@@ -83,6 +83,38 @@ fn settling_bed_agrees_across_backends_and_with_plain_liggghts() {
     assert!(worst < 0.005);
 }
 
+/// 200 discs in 2D with the linear law (`cases/discs_2d.toml`) on both backends: LIGGGHTS'
+/// 2D granular atoms (`dimension 2`, `fix enforce2d`, mass per metre, `hooke/stiffness` with the
+/// damping of each kind of contact) are our discs. The series agree to 1e-4 through the first
+/// impacts (to 0.1 s; measured: to 5 digits), and z_cm within 1% to the end (measured: 0.42%)
+/// as the many-contact state drifts apart.
+#[test]
+fn discs_in_2d_agree_across_backends() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let text = std::fs::read_to_string(root.join("cases/discs_2d.toml")).unwrap();
+    let dir = temp_dir("liggghts", "discs");
+    let (ok, err, native) = run_scene(&dir, &text, &[]);
+    assert!(ok, "{err}");
+    let (ok, err, lig) = run_scene(&dir, &text, &["--particles", "liggghts"]);
+    assert!(ok, "{err}");
+    let (a, b) = (z_and_ke(&native), z_and_ke(&lig));
+    assert_eq!(a.len(), b.len());
+    let mut worst = 0.0f64;
+    for (p, q) in a.iter().zip(&b) {
+        let dz = (q.1 / p.1 - 1.0).abs();
+        if p.0 <= 0.1 + 1e-9 {
+            assert!(dz < 1e-4, "z_cm at t = {}: {} against {}", p.0, q.1, p.1);
+            assert!((q.2 / p.2 - 1.0).abs() < 1e-4, "KE at t = {}", p.0);
+        }
+        worst = worst.max(dz);
+    }
+    println!(
+        "2D discs, z_cm: largest difference between the backends {:.3}%",
+        100.0 * worst
+    );
+    assert!(worst < 0.01);
+}
+
 /// A scene the backend cannot run is one error naming the field, before any output.
 #[test]
 fn what_liggghts_cannot_do_is_refused_before_the_run() {
@@ -95,12 +127,12 @@ fn what_liggghts_cannot_do_is_refused_before_the_run() {
             "particles.walls[1].normal",
         ),
         (
-            "linear",
+            "linear without a stiffness",
             bed.replace(
                 "contact = { model = \"hertz\" }",
-                "contact = { model = \"linear\", normal_stiffness = 1e3 }",
+                "contact = { model = \"linear\", characteristic_velocity = 1.0 }",
             ),
-            "particles.contact.model",
+            "particles.contact.normal_stiffness",
         ),
         (
             "coupled",

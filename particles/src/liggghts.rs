@@ -5,17 +5,19 @@
 //! scene holds the initial particles (lattices, jitter, seeds) and, after every advance, the
 //! state LIGGGHTS computed, so probes and VTK frames are the same code for both backends.
 //!
-//! What runs so far: dry 3D scenes of spheres with the Hertz–Mindlin law, one material and
-//! fixed axis-aligned planes. Everything else is refused before the run starts, with the field
-//! that asks for it ([`check`]).
+//! What runs so far: dry scenes of spheres (3D) or discs (2D: `dimension 2`, `fix enforce2d`),
+//! with the Hertz–Mindlin law (`model hertz`) or the linear law at a given stiffness for
+//! particles of one size (`model hooke/stiffness`, absolute damping per kind of contact), one
+//! material and fixed planes normal to an axis. Everything else is refused before the run
+//! starts, with the field that asks for it ([`check`]). LIGGGHTS' 2D discs follow the
+//! conventions of ours: mass ρ π r² per metre of thickness, moment of inertia ½ m r².
 
 use crate::config::{DemConfig, WallConfig};
 use crate::contact::ContactLaw;
 use crate::particles::Class;
 use crate::probes::ParticleProbe;
-use crate::space::{Space, Space3};
+use crate::space::Space;
 use crate::Dem;
-use nalgebra::Vector3;
 use std::ffi::{c_char, c_int, c_void, CString};
 use std::path::Path;
 use thiserror::Error;
@@ -166,18 +168,35 @@ pub fn check(cfg: &DemConfig, dim: u32, coupled: bool) -> Result<(), LiggghtsErr
             "does not couple to the fluid yet: use `--particles native` for scenes with a fluid",
         ));
     }
-    if dim != 3 {
-        return Err(unsupported(
-            "dimension",
-            "runs 3D scenes only for now (LIGGGHTS' discs take the sphere's Hertz law and a \
-             cylinder's mass, see ../shared/FACTS.md)",
-        ));
+    if dim != 2 && dim != 3 {
+        return Err(unsupported("dimension", "runs 2D and 3D scenes only"));
     }
-    if !matches!(cfg.contact, ContactLaw::Hertz) {
-        return Err(unsupported(
-            "particles.contact.model",
-            "supports `hertz` only for now",
-        ));
+    if let ContactLaw::Linear(s) = &cfg.contact {
+        if s.normal_stiffness.is_none() {
+            return Err(unsupported(
+                "particles.contact.normal_stiffness",
+                "maps the linear law with a given `normal_stiffness` only (`model \
+                 hooke/stiffness`)",
+            ));
+        }
+        // hooke/stiffness damps with one γ per pair of atom types; ours depends on the pair's
+        // effective mass, which is one value per kind of contact only if all particles are
+        // alike.
+        let radii: Vec<f64> = cfg
+            .lattice
+            .iter()
+            .map(|l| l.radius)
+            .chain(cfg.single.iter().map(|s| s.radius))
+            .collect();
+        for (k, &r) in radii.iter().enumerate() {
+            if r != radii[0] {
+                return Err(unsupported(
+                    format!("particles (group {k}).radius"),
+                    "maps the linear law for particles of one size only (its damping is per \
+                     pair of atom types, ours per pair of masses)",
+                ));
+            }
+        }
     }
     if cfg.materials.len() != 1 {
         return Err(unsupported(
@@ -267,24 +286,27 @@ pub struct LiggghtsDem {
 impl LiggghtsDem {
     /// Sets LIGGGHTS up with the scene's particles as the native solver `dem` built them (its
     /// time step, positions, velocities, radii, masses), logging to `log`.
-    pub fn new(
+    pub fn new<S: Space>(
         cfg: &DemConfig,
-        dem: &Dem<Space3>,
+        dem: &Dem<S>,
         log: &Path,
     ) -> Result<LiggghtsDem, LiggghtsError> {
-        check(cfg, 3, false)?;
+        check(cfg, S::DIM as u32, false)?;
         let mut lib = Library::open(log)?;
         let p = dem.particles();
         let m = &cfg.materials[0];
+        let flat = S::DIM == 2;
         // A box around the particles and the wall points; shrink-wrapped boundaries (`m`)
-        // follow the particles beyond it.
-        let (mut lo, mut hi) = (
-            Vector3::repeat(f64::INFINITY),
-            Vector3::repeat(-f64::INFINITY),
-        );
+        // follow the particles beyond it. In 2D the box is periodic in z around z = 0.
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [-f64::INFINITY; 3]);
+        let mut r_max: f64 = 0.0;
         for i in 0..p.len() {
-            lo = lo.inf(&(p.x[i] - Vector3::repeat(p.radius[i])));
-            hi = hi.sup(&(p.x[i] + Vector3::repeat(p.radius[i])));
+            let x = S::to_xyz(p.x[i]);
+            for k in 0..3 {
+                lo[k] = lo[k].min(x[k] - p.radius[i]);
+                hi[k] = hi[k].max(x[k] + p.radius[i]);
+            }
+            r_max = r_max.max(p.radius[i]);
         }
         for w in &cfg.walls {
             if let WallConfig::Plane { point, normal, .. } = w {
@@ -293,56 +315,97 @@ impl LiggghtsDem {
                 hi[k] = hi[k].max(point[k]);
             }
         }
-        let margin = 0.05 * (hi - lo).max();
-        let (lo, hi) = (lo.add_scalar(-margin), hi.add_scalar(margin));
-        let skin = dem.state.neighbours.skin;
-        let g = dem.gravity;
+        let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+        for k in 0..3 {
+            lo[k] -= 0.05 * extent;
+            hi[k] += 0.05 * extent;
+        }
+        if flat {
+            (lo[2], hi[2]) = (-2.0 * r_max, 2.0 * r_max);
+        }
+        // The linear law: k_n and k_t as given, and the damping γ_n = γ_t that gives
+        // restitution e for the effective mass of a particle pair (type 1–1) and of a particle
+        // and a wall (type 1–2).
+        let linear = match &cfg.contact {
+            ContactLaw::Linear(s) => {
+                let c = *crate::material::PairTable::new(&cfg.materials).get(0, 0);
+                let kn = s.normal_stiffness.expect("checked");
+                let m = p.mass.first().copied().unwrap_or(0.0);
+                let pp = crate::contact::linear::coefficients(s, &c, kn, 0.5 * m);
+                let pw = crate::contact::linear::coefficients(s, &c, kn, m);
+                Some((pp, pw))
+            }
+            ContactLaw::Hertz => None,
+        };
+        let model = if linear.is_some() {
+            "hooke/stiffness tangential history"
+        } else {
+            "hertz tangential history"
+        };
+        // The linear law's damping is absolute (its γ as given, not times m*). A wall fix takes
+        // this setting after its primitive, the pair style after the model.
+        let settings = if linear.is_some() {
+            " absolute_damping on"
+        } else {
+            ""
+        };
+        let wall_type = if linear.is_some() { 2 } else { 1 };
+        let block: Vec<String> = (0..3).flat_map(|k| [num(lo[k]), num(hi[k])]).collect();
         let mut commands = vec![
-            "atom_style granular".to_string(),
+            "units si".to_string(),
+            format!("dimension {}", S::DIM),
+            "atom_style granular".into(),
             "atom_modify map array".into(),
-            "boundary m m m".into(),
+            if flat {
+                "boundary m m p"
+            } else {
+                "boundary m m m"
+            }
+            .into(),
             "newton off".into(),
             "communicate single vel yes".into(),
-            "units si".into(),
-            format!(
-                "region domain block {} {} {} {} {} {} units box",
-                num(lo.x),
-                num(hi.x),
-                num(lo.y),
-                num(hi.y),
-                num(lo.z),
-                num(hi.z)
-            ),
-            "create_box 1 domain".into(),
-            format!("neighbor {} bin", num(skin)),
+            format!("region domain block {} units box", block.join(" ")),
+            format!("create_box {wall_type} domain"),
+            format!("neighbor {} bin", num(dem.state.neighbours.skin)),
             "neigh_modify delay 0".into(),
-            format!(
-                "fix m1 all property/global youngsModulus peratomtype {}",
-                num(m.youngs_modulus)
-            ),
-            format!(
-                "fix m2 all property/global poissonsRatio peratomtype {}",
-                num(m.poisson_ratio)
-            ),
-            format!(
-                "fix m3 all property/global coefficientRestitution peratomtypepair 1 {}",
-                num(m.restitution)
-            ),
-            format!(
-                "fix m4 all property/global coefficientFriction peratomtypepair 1 {}",
-                num(m.friction)
-            ),
-            "pair_style gran model hertz tangential history".into(),
+        ];
+        // A property of every pair of the `wall_type` types: (particle–particle, particle–wall).
+        let pairs = |name: &str, pp: f64, pw: f64| {
+            let values = if wall_type == 1 {
+                num(pp)
+            } else {
+                format!("{} {} {} {}", num(pp), num(pw), num(pw), num(pw))
+            };
+            format!("fix {name} all property/global {name} peratomtypepair {wall_type} {values}")
+        };
+        match linear {
+            Some((pp, pw)) => commands.extend([
+                pairs("kn", pp.kn, pw.kn),
+                pairs("kt", pp.kt, pw.kt),
+                pairs("gamman_abs", pp.gamma_n, pw.gamma_n),
+                pairs("gammat_abs", pp.gamma_t, pw.gamma_t),
+            ]),
+            None => commands.extend([
+                format!(
+                    "fix youngsModulus all property/global youngsModulus peratomtype {}",
+                    num(m.youngs_modulus)
+                ),
+                format!(
+                    "fix poissonsRatio all property/global poissonsRatio peratomtype {}",
+                    num(m.poisson_ratio)
+                ),
+                pairs("coefficientRestitution", m.restitution, m.restitution),
+            ]),
+        }
+        commands.extend([
+            pairs("coefficientFriction", m.friction, m.friction),
+            format!("pair_style gran model {model}{settings}"),
             "pair_coeff * *".into(),
             format!("timestep {}", num(dem.dt)),
-        ];
+        ]);
         for i in 0..p.len() {
-            commands.push(format!(
-                "create_atoms 1 single {} {} {} units box",
-                num(p.x[i].x),
-                num(p.x[i].y),
-                num(p.x[i].z)
-            ));
+            let x = S::to_xyz(p.x[i]).map(num);
+            commands.push(format!("create_atoms 1 single {} units box", x.join(" ")));
         }
         for c in &commands {
             lib.command(c);
@@ -354,42 +417,46 @@ impl LiggghtsDem {
                 p.len()
             )));
         }
-        // Radii, masses (ρ × the sphere's volume, as ours) and velocities per atom.
+        // Radii, masses (ρ × our volume: the sphere's, or the disc's per metre), velocities
+        // and spins per atom.
         let mut radius: Vec<f64> = p.radius.clone();
         lib.scatter("radius", 1, &mut radius);
         let mut mass: Vec<f64> = p.mass.clone();
         lib.scatter("rmass", 1, &mut mass);
         let mut density: Vec<f64> = (0..p.len())
-            .map(|i| p.mass[i] / Space3::volume(p.radius[i]))
+            .map(|i| p.mass[i] / S::volume(p.radius[i]))
             .collect();
         lib.scatter("density", 1, &mut density);
-        let mut v: Vec<f64> = p.v.iter().flat_map(|v| [v.x, v.y, v.z]).collect();
+        let mut v: Vec<f64> = p.v.iter().flat_map(|v| S::to_xyz(*v)).collect();
         lib.scatter("v", 3, &mut v);
-        let mut w: Vec<f64> = p.w.iter().flat_map(|w| [w.x, w.y, w.z]).collect();
+        let mut w: Vec<f64> = p.w.iter().flat_map(|w| S::angular_to_xyz(*w)).collect();
         lib.scatter("omega", 3, &mut w);
-        let gn = g.norm();
+        let g = S::to_xyz(dem.gravity);
+        let gn = g.iter().map(|c| c * c).sum::<f64>().sqrt();
         let mut tail = Vec::new();
         if gn > 0.0 {
-            let d = g / gn;
+            let d = g.map(|c| num(c / gn));
             tail.push(format!(
-                "fix gravity all gravity {} vector {} {} {}",
+                "fix gravity all gravity {} vector {}",
                 num(gn),
-                num(d.x),
-                num(d.y),
-                num(d.z)
+                d.join(" ")
             ));
         }
         for (k, w) in cfg.walls.iter().enumerate() {
             if let WallConfig::Plane { point, normal, .. } = w {
                 let axis = axis_of(normal).expect("checked");
                 tail.push(format!(
-                    "fix wall{k} all wall/gran model hertz tangential history primitive type 1 {}plane {}",
+                    "fix wall{k} all wall/gran model {model} primitive type {wall_type} {}plane {}{settings}",
                     ["x", "y", "z"][axis],
                     num(point[axis])
                 ));
             }
         }
         tail.push("fix integrate all nve/sphere".into());
+        if flat {
+            // After every fix that sets forces.
+            tail.push("fix flat all enforce2d".into());
+        }
         for c in &tail {
             lib.command(c);
         }
@@ -403,7 +470,7 @@ impl LiggghtsDem {
 
     /// Advances to time `t` (in whole steps of the native solver's `dt`) and copies positions,
     /// velocities and spins into `dem`, whose time becomes LIGGGHTS'. Returns the steps run.
-    pub fn advance_to(&mut self, dem: &mut Dem<Space3>, t: f64) -> Result<u64, LiggghtsError> {
+    pub fn advance_to<S: Space>(&mut self, dem: &mut Dem<S>, t: f64) -> Result<u64, LiggghtsError> {
         let target = (t / self.dt).round() as u64;
         let n = target.saturating_sub(self.steps);
         if n > 0 {
@@ -426,17 +493,18 @@ impl LiggghtsDem {
         }
         let s = &mut self.scratch;
         let p = &mut dem.state.particles;
+        let vector = |c: &[f64]| S::from_slice(&c[..S::DIM]).expect("D components");
         self.lib.gather("x", 3, s);
         for (x, c) in p.x.iter_mut().zip(s.chunks_exact(3)) {
-            *x = Vector3::new(c[0], c[1], c[2]);
+            *x = vector(c);
         }
         self.lib.gather("v", 3, s);
         for (v, c) in p.v.iter_mut().zip(s.chunks_exact(3)) {
-            *v = Vector3::new(c[0], c[1], c[2]);
+            *v = vector(c);
         }
         self.lib.gather("omega", 3, s);
         for (w, c) in p.w.iter_mut().zip(s.chunks_exact(3)) {
-            *w = Vector3::new(c[0], c[1], c[2]);
+            *w = S::angular_from_xyz([c[0], c[1], c[2]]);
         }
         dem.state.t = self.steps as f64 * self.dt;
         dem.state.steps = self.steps;

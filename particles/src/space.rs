@@ -83,6 +83,8 @@ pub trait Space: Copy + Debug + Send + Sync + Default + 'static {
     fn to_xyz(v: Self::Vector) -> [f64; 3];
     /// Angular velocity padded to three (about z in 2D), for VTK.
     fn angular_to_xyz(w: Self::Angular) -> [f64; 3];
+    /// Angular velocity from three components (the z component in 2D).
+    fn angular_from_xyz(w: [f64; 3]) -> Self::Angular;
 
     /// |a|².
     #[inline]
@@ -170,6 +172,10 @@ impl Space for Plane {
     fn angular_to_xyz(w: f64) -> [f64; 3] {
         [0.0, 0.0, w]
     }
+    #[inline]
+    fn angular_from_xyz(w: [f64; 3]) -> f64 {
+        w[2]
+    }
 }
 
 impl Space for Space3 {
@@ -223,6 +229,10 @@ impl Space for Space3 {
     #[inline]
     fn to_xyz(v: Vector3<f64>) -> [f64; 3] {
         [v.x, v.y, v.z]
+    }
+    #[inline]
+    fn angular_from_xyz(w: [f64; 3]) -> Vector3<f64> {
+        Vector3::new(w[0], w[1], w[2])
     }
     #[inline]
     fn angular_to_xyz(w: Vector3<f64>) -> [f64; 3] {
