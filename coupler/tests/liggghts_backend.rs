@@ -6,10 +6,13 @@
 mod common;
 
 use common::{run_scene, temp_dir};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// (t, z_cm, kinetic energy) rows of a particle run's `series.csv`.
-fn z_and_ke(out: &Path) -> Vec<(f64, f64, f64)> {
+/// (t, z_cm, kinetic energy).
+type Row = (f64, f64, f64);
+
+/// The rows of a particle run's `series.csv`.
+fn z_and_ke(out: &Path) -> Vec<Row> {
     let text = std::fs::read_to_string(out.join("series.csv")).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -23,6 +26,21 @@ fn z_and_ke(out: &Path) -> Vec<(f64, f64, f64)> {
         .collect()
 }
 
+/// `cases/<case>.toml` on the native backend, then on LIGGGHTS: their (t, z_cm, KE) rows and
+/// the LIGGGHTS run's output folder.
+fn on_both_backends(case: &str) -> (Vec<Row>, Vec<Row>, PathBuf) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let text = std::fs::read_to_string(root.join(format!("cases/{case}.toml"))).unwrap();
+    let dir = temp_dir("liggghts", case);
+    let (ok, err, native) = run_scene(&dir, &text, &[]);
+    assert!(ok, "{err}");
+    let (ok, err, lig) = run_scene(&dir, &text, &["--particles", "liggghts"]);
+    assert!(ok, "{err}");
+    let (a, b) = (z_and_ke(&native), z_and_ke(&lig));
+    assert_eq!(a.len(), b.len());
+    (a, b, lig)
+}
+
 /// The settling bed of the DEM issue (2,000 spheres, 0.5 s) on both backends: the centre of
 /// mass within 1% of each other at every output (measured: 0.34%), the kinetic energy the same
 /// history while the bed falls (to 1% up to 0.1 s, before contacts spread), and the LIGGGHTS
@@ -31,14 +49,7 @@ fn z_and_ke(out: &Path) -> Vec<(f64, f64, f64)> {
 #[test]
 fn settling_bed_agrees_across_backends_and_with_plain_liggghts() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let text = std::fs::read_to_string(root.join("cases/settling_bed.toml")).unwrap();
-    let dir = temp_dir("liggghts", "bed");
-    let (ok, err, native) = run_scene(&dir, &text, &[]);
-    assert!(ok, "{err}");
-    let (ok, err, lig) = run_scene(&dir, &text, &["--particles", "liggghts"]);
-    assert!(ok, "{err}");
-    let (a, b) = (z_and_ke(&native), z_and_ke(&lig));
-    assert_eq!(a.len(), b.len());
+    let (a, b, lig) = on_both_backends("settling_bed");
     let mut worst = 0.0f64;
     for (p, q) in a.iter().zip(&b) {
         assert!((p.0 - q.0).abs() < 1e-12);
@@ -90,15 +101,7 @@ fn settling_bed_agrees_across_backends_and_with_plain_liggghts() {
 /// as the many-contact state drifts apart.
 #[test]
 fn discs_in_2d_agree_across_backends() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let text = std::fs::read_to_string(root.join("cases/discs_2d.toml")).unwrap();
-    let dir = temp_dir("liggghts", "discs");
-    let (ok, err, native) = run_scene(&dir, &text, &[]);
-    assert!(ok, "{err}");
-    let (ok, err, lig) = run_scene(&dir, &text, &["--particles", "liggghts"]);
-    assert!(ok, "{err}");
-    let (a, b) = (z_and_ke(&native), z_and_ke(&lig));
-    assert_eq!(a.len(), b.len());
+    let (a, b, _) = on_both_backends("discs_2d");
     let mut worst = 0.0f64;
     for (p, q) in a.iter().zip(&b) {
         let dz = (q.1 / p.1 - 1.0).abs();
