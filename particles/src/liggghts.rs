@@ -83,16 +83,8 @@ struct Library {
 
 impl Library {
     fn open(log: &Path) -> Result<Library, LiggghtsError> {
-        let log = log
-            .to_str()
-            .filter(|s| !s.contains(char::is_whitespace))
-            .ok_or_else(|| {
-                LiggghtsError::Library(format!(
-                    "the log path {} must be UTF-8 without spaces",
-                    log.display()
-                ))
-            })?;
-        let args: Vec<CString> = ["liggghts", "-screen", "none", "-echo", "none", "-log", log]
+        let log = plain_path(log)?;
+        let args: Vec<CString> = ["liggghts", "-screen", "none", "-echo", "none", "-log", &log]
             .iter()
             .map(|a| CString::new(*a).expect("no NUL"))
             .collect();
@@ -280,7 +272,30 @@ pub struct LiggghtsDem {
     lib: Library,
     dt: f64,
     steps: u64,
+    /// No run since the setup or a restore: the next one sets up neighbour lists and forces.
+    fresh: bool,
+    prelude: Vec<String>,
+    physics: Vec<String>,
+    forces: Vec<String>,
+    /// The last restart file and the step count it holds.
+    saved: Option<(String, u64)>,
     scratch: Vec<f64>,
+}
+
+/// Commands before the box (units … communicate).
+const PRELUDE: usize = 7;
+
+/// A path LIGGGHTS can read in a command: UTF-8 without whitespace.
+fn plain_path(path: &Path) -> Result<String, LiggghtsError> {
+    path.to_str()
+        .filter(|s| !s.is_empty() && !s.contains(char::is_whitespace))
+        .map(str::to_string)
+        .ok_or_else(|| {
+            LiggghtsError::Library(format!(
+                "the path {} must be UTF-8 without spaces",
+                path.display()
+            ))
+        })
 }
 
 impl LiggghtsDem {
@@ -403,11 +418,17 @@ impl LiggghtsDem {
             "pair_coeff * *".into(),
             format!("timestep {}", num(dem.dt)),
         ]);
+        // What a restart does not restore: the settings before the box (`prelude`), and the
+        // neighbour, material and contact settings and the time step (`physics`), which
+        // LIGGGHTS wants again after `read_restart` (it would silently take Δt = 1e-8 s).
+        let physics = commands.split_off(PRELUDE + 2);
+        let prelude = commands[..PRELUDE].to_vec();
         for i in 0..p.len() {
             let x = S::to_xyz(p.x[i]).map(num);
             commands.push(format!("create_atoms 1 single {} units box", x.join(" ")));
         }
-        for c in &commands {
+        let (head, atoms) = commands.split_at(PRELUDE + 2);
+        for c in head.iter().chain(&physics).chain(atoms) {
             lib.command(c);
         }
         if lib.natoms() != p.len() {
@@ -464,8 +485,48 @@ impl LiggghtsDem {
             lib,
             dt: dem.dt,
             steps: 0,
+            fresh: true,
+            prelude,
+            physics,
+            forces: tail,
+            saved: None,
             scratch: Vec::new(),
         })
+    }
+
+    /// Saves the whole state (particles, contact and wall histories, the step count) to the
+    /// restart file `path`, for [`LiggghtsDem::restore`].
+    pub fn save(&mut self, path: &Path) -> Result<(), LiggghtsError> {
+        let file = plain_path(path)?;
+        self.lib.command(&format!("write_restart {file}"));
+        self.saved = Some((file, self.steps));
+        Ok(())
+    }
+
+    /// Puts back the state of the last [`LiggghtsDem::save`]: `clear`, the settings before
+    /// the box, `read_restart`, then every physics command again with the same fix ids (so
+    /// the fixes find their stored histories). The next advance from here repeats the one
+    /// after the save bit for bit.
+    pub fn restore(&mut self) -> Result<(), LiggghtsError> {
+        let (file, steps) = self
+            .saved
+            .clone()
+            .ok_or_else(|| LiggghtsError::Library("restore before any save".into()))?;
+        self.lib.command("clear");
+        let read = format!("read_restart {file}");
+        let commands: Vec<&String> = self
+            .prelude
+            .iter()
+            .chain(std::iter::once(&read))
+            .chain(&self.physics)
+            .chain(&self.forces)
+            .collect();
+        for c in commands {
+            self.lib.command(c);
+        }
+        self.steps = steps;
+        self.fresh = true;
+        Ok(())
     }
 
     /// Advances to time `t` (in whole steps of the native solver's `dt`) and copies positions,
@@ -476,13 +537,14 @@ impl LiggghtsDem {
         if n > 0 {
             // The first run sets up neighbour lists and forces; later ones continue without
             // (a chain of `pre no post no` runs equals one long run, ../shared/FACTS.md).
-            let cmd = if self.steps == 0 {
+            let cmd = if self.fresh {
                 format!("run {n} post no")
             } else {
                 format!("run {n} pre no post no")
             };
             self.lib.command(&cmd);
             self.steps = target;
+            self.fresh = false;
         }
         if self.lib.natoms() != dem.particles().len() {
             return Err(LiggghtsError::Library(format!(
