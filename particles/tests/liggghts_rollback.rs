@@ -8,15 +8,12 @@
 use particles::liggghts::LiggghtsDem;
 use particles::{DemConfig, Plane, Space, Space3};
 
+/// The scene's `[particles]` table with the glass of the DEM cross-checks.
 fn config(text: &str) -> DemConfig {
-    toml::from_str(text).expect("test scene parses")
+    toml::from_str(&format!("{text}{GLASS}")).expect("test scene parses")
 }
 
-/// 3D: 27 spheres dropped in a heap onto a floor between two walls (many contacts, sliding).
-const SPHERES: &str = r#"
-contact = { model = "hertz" }
-dt = 1e-5
-skin = 0.001
+const GLASS: &str = r#"
 [[materials]]
 name = "glass"
 density = 2500.0
@@ -24,6 +21,13 @@ youngs_modulus = 5e6
 poisson_ratio = 0.3
 restitution = 0.5
 friction = 0.5
+"#;
+
+/// 3D: 27 spheres dropped in a heap onto a floor between two walls (many contacts, sliding).
+const SPHERES: &str = r#"
+contact = { model = "hertz" }
+dt = 1e-5
+skin = 0.001
 [[lattice]]
 first = [0.0045, 0.0045, 0.004]
 spacing = 0.0047
@@ -46,13 +50,6 @@ const DISCS: &str = r#"
 contact = { model = "linear", normal_stiffness = 1e4 }
 dt = 1e-5
 skin = 0.001
-[[materials]]
-name = "glass"
-density = 2500.0
-youngs_modulus = 5e6
-poisson_ratio = 0.3
-restitution = 0.5
-friction = 0.5
 [[lattice]]
 first = [0.0045, 0.004]
 spacing = 0.0047
