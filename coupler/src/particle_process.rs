@@ -137,7 +137,8 @@ fn liggghts_advance<'a, S: Space>(
         .particles
         .as_ref()
         .context("the scene has no particles")?;
-    let mut lig = particles::liggghts::LiggghtsDem::new(cfg, dem, &out.join("liggghts.log"))?;
+    let mut lig =
+        particles::liggghts::LiggghtsDem::new(cfg, dem, &out.join("liggghts.log"), false)?;
     Ok(Box::new(move |dem: &mut Dem<S>, t| {
         Ok(lig.advance_to(dem, t)?)
     }))

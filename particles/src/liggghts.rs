@@ -55,6 +55,15 @@ mod ffi {
         pub fn lammps_close(ptr: *mut c_void);
         pub fn lammps_command(ptr: *mut c_void, cmd: *const c_char) -> *mut c_char;
         pub fn lammps_get_natoms(ptr: *mut c_void) -> c_int;
+        pub fn lammps_extract_atom(ptr: *mut c_void, name: *const c_char) -> *mut c_void;
+        pub fn lammps_extract_fix(
+            ptr: *mut c_void,
+            id: *const c_char,
+            style: c_int,
+            kind: c_int,
+            i: c_int,
+            j: c_int,
+        ) -> *mut c_void;
         pub fn lammps_gather_atoms(
             ptr: *mut c_void,
             name: *const c_char,
@@ -141,6 +150,35 @@ impl Library {
                 data.as_mut_ptr() as *mut c_void,
             )
         };
+    }
+}
+
+impl Library {
+    /// Writes `values[id − 1]` (`N` per atom) into the per-atom array of `fix property/atom`
+    /// `fix`, whose rows are in LIGGGHTS' local order: each row is found by its atom's id.
+    fn write_fix_rows<const N: usize>(&mut self, fix: &str, values: &[[f64; N]]) {
+        let n = self.natoms();
+        assert_eq!(values.len(), n, "one row per atom");
+        let name = CString::new("id").expect("no NUL");
+        let id = CString::new(fix).expect("no NUL");
+        // SAFETY: in a serial run the first `natoms` local atoms are all atoms; `id` is their
+        // int tag array and the fix's per-atom array (style 1, type 2) has a row of N doubles
+        // for each, as the fix was declared with N values. Both are extracted anew after any
+        // run or restore, which may reallocate them.
+        unsafe {
+            let tags = ffi::lammps_extract_atom(self.handle, name.as_ptr()) as *const c_int;
+            let rows =
+                ffi::lammps_extract_fix(self.handle, id.as_ptr(), 1, 2, 0, 0) as *mut *mut f64;
+            assert!(
+                !tags.is_null() && !rows.is_null(),
+                "fix {fix} has no per-atom array"
+            );
+            for i in 0..n {
+                let tag = *tags.add(i) as usize;
+                let row = std::slice::from_raw_parts_mut(*rows.add(i), N);
+                row.copy_from_slice(&values[tag - 1]);
+            }
+        }
     }
 }
 
@@ -267,6 +305,29 @@ fn num(x: f64) -> String {
     format!("{x:e}")
 }
 
+/// The fluid's force on one particle over a step, linear in the particle's velocity v:
+/// F = β (u − v) + b. The coupling linearizes the drag law at the particle's last iterate (β is
+/// |F_d| / |slip| there) and puts buoyancy into b; LIGGGHTS then evaluates F with v at every
+/// sub-step (`fix addforce` with atom-style variables of a `fix property/atom`).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LinearFluidForce {
+    /// β, kg/s (per metre in 2D).
+    pub beta: f64,
+    /// u, m/s (z = 0 in 2D).
+    pub velocity: [f64; 3],
+    /// b, N (per metre in 2D).
+    pub rest: [f64; 3],
+}
+
+/// The commands that apply [`LinearFluidForce`]s: per atom β, u and b in `fix fluid`.
+const FLUID_FORCE: [&str; 5] = [
+    "fix fluid all property/atom fluid vector yes no no 0 0 0 0 0 0 0",
+    "variable fx atom f_fluid[1]*(f_fluid[2]-vx)+f_fluid[5]",
+    "variable fy atom f_fluid[1]*(f_fluid[3]-vy)+f_fluid[6]",
+    "variable fz atom f_fluid[1]*(f_fluid[4]-vz)+f_fluid[7]",
+    "fix fluidforce all addforce v_fx v_fy v_fz",
+];
+
 /// The particles of a scene, run by LIGGGHTS.
 pub struct LiggghtsDem {
     lib: Library,
@@ -279,6 +340,8 @@ pub struct LiggghtsDem {
     forces: Vec<String>,
     /// The last restart file and the step count it holds.
     saved: Option<(String, u64)>,
+    /// Whether fluid forces are applied ([`LiggghtsDem::set_fluid_forces`]).
+    fluid: bool,
     scratch: Vec<f64>,
 }
 
@@ -300,11 +363,13 @@ fn plain_path(path: &Path) -> Result<String, LiggghtsError> {
 
 impl LiggghtsDem {
     /// Sets LIGGGHTS up with the scene's particles as the native solver `dem` built them (its
-    /// time step, positions, velocities, radii, masses), logging to `log`.
+    /// time step, positions, velocities, radii, masses), logging to `log`; with `fluid`, ready
+    /// for [`LiggghtsDem::set_fluid_forces`] (zero until set).
     pub fn new<S: Space>(
         cfg: &DemConfig,
         dem: &Dem<S>,
         log: &Path,
+        fluid: bool,
     ) -> Result<LiggghtsDem, LiggghtsError> {
         check(cfg, S::DIM as u32, false)?;
         let mut lib = Library::open(log)?;
@@ -473,6 +538,9 @@ impl LiggghtsDem {
                 ));
             }
         }
+        if fluid {
+            tail.extend(FLUID_FORCE.iter().map(|c| c.to_string()));
+        }
         tail.push("fix integrate all nve/sphere".into());
         if flat {
             // After every fix that sets forces.
@@ -480,6 +548,11 @@ impl LiggghtsDem {
         }
         for c in &tail {
             lib.command(c);
+        }
+        if fluid {
+            // `fix property/atom` puts its default values into every atom at the first setup:
+            // set up once now, so that values written before the first advance stay.
+            lib.command("run 0 post no");
         }
         Ok(LiggghtsDem {
             lib,
@@ -490,8 +563,32 @@ impl LiggghtsDem {
             physics,
             forces: tail,
             saved: None,
+            fluid,
             scratch: Vec::new(),
         })
+    }
+
+    /// Sets the fluid force on every particle (in our particle order) for the next advances.
+    pub fn set_fluid_forces(&mut self, forces: &[LinearFluidForce]) -> Result<(), LiggghtsError> {
+        if !self.fluid {
+            return Err(LiggghtsError::Library("set up without fluid forces".into()));
+        }
+        if forces.len() != self.lib.natoms() {
+            return Err(LiggghtsError::Library(format!(
+                "{} fluid forces for {} atoms",
+                forces.len(),
+                self.lib.natoms()
+            )));
+        }
+        let rows: Vec<[f64; 7]> = forces
+            .iter()
+            .map(|f| {
+                let (u, b) = (f.velocity, f.rest);
+                [f.beta, u[0], u[1], u[2], b[0], b[1], b[2]]
+            })
+            .collect();
+        self.lib.write_fix_rows("fluid", &rows);
+        Ok(())
     }
 
     /// Saves the whole state (particles, contact and wall histories, the step count) to the

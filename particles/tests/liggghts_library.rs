@@ -1,11 +1,14 @@
-//! Rollback with the LIGGGHTS backend (feature `liggghts`): after `save`, every `restore` and
-//! advance repeats the same advance bit for bit, contact and wall histories included, for
-//! spheres (Hertz) and discs (linear law). (A restore that restored nothing would advance on
-//! from the end of the last attempt and differ.) This is what the coupling's rollback to
-//! tⁿ at every Newton iteration needs. (One LIGGGHTS instance at a time: one test.)
+//! What the coupling needs of the LIGGGHTS backend (feature `liggghts`), checked through its
+//! library. (One LIGGGHTS instance at a time: one test runs the checks in turn.)
+//! - Rollback: after `save`, every `restore` and advance repeats the same advance bit for bit,
+//!   contact and wall histories included, for spheres (Hertz) and discs (linear law). (A
+//!   restore that restored nothing would advance on from the end of the last attempt and
+//!   differ.)
+//! - Fluid forces: a disc under F = β (u − v) + b relaxes to its terminal velocity as the
+//!   analytic solution does, also after a restore.
 #![cfg(feature = "liggghts")]
 
-use particles::liggghts::LiggghtsDem;
+use particles::liggghts::{LiggghtsDem, LinearFluidForce};
 use particles::{DemConfig, Plane, Space, Space3};
 
 /// The scene's `[particles]` table with the glass of the DEM cross-checks.
@@ -86,7 +89,7 @@ fn rollback_repeats<S: Space>(text: &str, gravity: &[f64], name: &str) {
     let mut dem = cfg.build::<S>(gravity).unwrap();
     let dir = std::env::temp_dir().join(format!("liggghts-rollback-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let mut lig = LiggghtsDem::new(&cfg, &dem, &dir.join("log")).unwrap();
+    let mut lig = LiggghtsDem::new(&cfg, &dem, &dir.join("log"), false).unwrap();
     // Let the heap land first, so the saved state has contacts with shear history.
     lig.advance_to(&mut dem, 0.03).unwrap();
     let at_save = state(&dem);
@@ -111,8 +114,56 @@ fn rollback_repeats<S: Space>(text: &str, gravity: &[f64], name: &str) {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// One glass disc (r = 1 mm) in still water under gravity, with F = β (0 − v) + b, b its
+/// buoyancy ρ_f V g: m dv/dt = −β v + b + m g, so v(t) = v_∞ (1 − e^(−t/τ)) with
+/// v_∞ = (b + m g)/β and τ = m/β. Measured against it at 0.05 s and, after a save at 0.05 s,
+/// each time at 0.1 s (about 3τ) after a restore, to 1e-3 (velocity Verlet with the force of
+/// the sub-step's start: an error of order Δt/τ = 3e-4; measured 6.5e-5 and 2.4e-5).
+fn fluid_force_gives_the_relaxation() {
+    let cfg = config(
+        r#"
+contact = { model = "linear", normal_stiffness = 1e4 }
+dt = 1e-5
+[[single]]
+position = [0.05, 0.05]
+radius = 0.001
+"#,
+    );
+    let g = 9.81;
+    let mut dem = cfg.build::<Plane>(&[0.0, -g]).unwrap();
+    let dir = std::env::temp_dir().join(format!("liggghts-fluid-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut lig = LiggghtsDem::new(&cfg, &dem, &dir.join("log"), true).unwrap();
+    let (m, volume) = (dem.particles().mass[0], std::f64::consts::PI * 1e-6);
+    let (beta, b) = (0.23, 1000.0 * volume * g);
+    let force = LinearFluidForce {
+        beta,
+        velocity: [0.0; 3],
+        rest: [0.0, b, 0.0],
+    };
+    let exact = |t: f64| (b - m * g) / beta * (1.0 - (-t * beta / m).exp());
+    lig.set_fluid_forces(&[force]).unwrap();
+    lig.advance_to(&mut dem, 0.05).unwrap();
+    // Also before any restore: the forces written before the first advance act in it.
+    let v = dem.particles().v[0].y;
+    assert!((v / exact(0.05) - 1.0).abs() < 1e-3, "{v} at 0.05 s");
+    lig.save(&dir.join("restart")).unwrap();
+    for attempt in 0..2 {
+        lig.restore().unwrap();
+        lig.set_fluid_forces(&[force]).unwrap();
+        lig.advance_to(&mut dem, 0.1).unwrap();
+        let v = dem.particles().v[0];
+        let e = exact(0.1);
+        println!("attempt {attempt}: v_y = {:.6e}, exact {e:.6e}", v.y);
+        assert!((v.y / e - 1.0).abs() < 1e-3, "{} against {e}", v.y);
+        assert_eq!(v.x, 0.0);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
-fn a_restore_repeats_the_advance_bit_for_bit() {
+fn what_the_coupling_needs_of_liggghts() {
     rollback_repeats::<Space3>(SPHERES, &[0.0, 0.0, -9.81], "spheres");
     rollback_repeats::<Plane>(DISCS, &[0.0, -9.81], "discs");
+    fluid_force_gives_the_relaxation();
 }
