@@ -25,6 +25,7 @@
 
 use crate::exchange::protocol::FLAG_FRAME;
 use crate::exchange::{ExchangeError, Header, Kind, PayloadWriter, Transport};
+use crate::particle_process::Backend;
 use crate::scene::Scene;
 use anyhow::{bail, Context, Result};
 use particles::fluid_forces::{Buoyancy, DragClosure, FluidForcing, FluidSeen};
@@ -127,6 +128,95 @@ fn read_fields<S: Space>(
     Ok(())
 }
 
+/// LIGGGHTS behind the exchange (`--particles liggghts`). Per attempt of a step:
+/// - back to the saved tⁿ (`restore`, exact, histories included);
+/// - the fluid force on each particle linearized at its last iterate (tⁿ at the first):
+///   F = β (u − v) + b, with β = |F_d|/|slip| of the drag law there and b the buoyancy, both
+///   times the wet share there. LIGGGHTS evaluates it with the particle's velocity at every
+///   sub-step. Where the native DEM evaluates the drag law itself at every sub-step, this
+///   holds β and the wet share over the step; at a converged step β is the drag law's at the
+///   step's end, and a steady velocity (a terminal velocity) is the drag law's exactly;
+/// - LIGGGHTS' sub-steps to tⁿ⁺¹; the mean drag over the step is β (u − Δx/Δt).
+///
+/// The walls' impulse on the particles is not measured (NaN in the momentum balance).
+struct LiggghtsEngine<S: Space> {
+    #[cfg(feature = "liggghts")]
+    lig: particles::liggghts::LiggghtsDem,
+    /// Positions at tⁿ.
+    start: Vec<S::Vector>,
+    #[cfg(feature = "liggghts")]
+    forces: Vec<particles::liggghts::LinearFluidForce>,
+    restart: std::path::PathBuf,
+}
+
+impl<S: Space> LiggghtsEngine<S> {
+    #[cfg(feature = "liggghts")]
+    fn new(cfg: &particles::DemConfig, dem: &mut Dem<S>, out: &Path) -> Result<Self> {
+        use particles::liggghts::LiggghtsDem;
+        let mut lig = LiggghtsDem::new(cfg, dem, &out.join("liggghts.log"), true)?;
+        let restart = out.join("liggghts.restart");
+        lig.save(&restart)?;
+        dem.wall_impulse = S::from_slice(&[f64::NAN; 3][..S::DIM]).expect("D components");
+        Ok(LiggghtsEngine {
+            lig,
+            start: dem.particles().x.clone(),
+            forces: Vec::new(),
+            restart,
+        })
+    }
+
+    #[cfg(not(feature = "liggghts"))]
+    fn new(_: &particles::DemConfig, _: &mut Dem<S>, _: &Path) -> Result<Self> {
+        bail!("this coupler was built without the LIGGGHTS backend (feature `liggghts`)")
+    }
+
+    /// One attempt of the step to `t_end` (of length `dt`); returns the DEM steps.
+    #[cfg(feature = "liggghts")]
+    fn advance(&mut self, dem: &mut Dem<S>, t_end: f64, dt: f64) -> Result<usize> {
+        use particles::liggghts::LinearFluidForce;
+        self.lig.restore()?;
+        let forcing = dem.forcing.as_ref().expect("a coupled DEM has its forcing");
+        let p = dem.particles();
+        self.forces.clear();
+        for i in 0..p.len() {
+            let (_, b, beta) = forcing.forces(i, p.radius[i], p.x[i], p.v[i], dem.gravity);
+            self.forces.push(LinearFluidForce {
+                beta,
+                velocity: S::to_xyz(forcing.seen.velocity[i]),
+                rest: S::to_xyz(b),
+            });
+        }
+        self.lig.set_fluid_forces(&self.forces)?;
+        let steps = self.lig.advance_to(dem, t_end)?;
+        let forcing = dem.forcing.as_ref().expect("a coupled DEM has its forcing");
+        for i in 0..dem.state.particles.len() {
+            let moved = (dem.state.particles.x[i] - self.start[i]) * (1.0 / dt);
+            dem.mean_drag[i] = (forcing.seen.velocity[i] - moved) * self.forces[i].beta;
+            dem.mean_beta[i] = self.forces[i].beta;
+        }
+        Ok(steps as usize)
+    }
+
+    #[cfg(not(feature = "liggghts"))]
+    fn advance(&mut self, _: &mut Dem<S>, _: f64, _: f64) -> Result<usize> {
+        unreachable!("never built without the feature")
+    }
+
+    /// tⁿ⁺¹ becomes the state to return to.
+    fn commit(&mut self, dem: &Dem<S>) -> Result<()> {
+        #[cfg(feature = "liggghts")]
+        self.lig.save(&self.restart)?;
+        self.start.clone_from(&dem.particles().x);
+        Ok(())
+    }
+}
+
+impl<S: Space> Drop for LiggghtsEngine<S> {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.restart);
+    }
+}
+
 /// Serves the fluid process over `link` until `Shutdown`; writes `particles.pvd` and its
 /// frames into `out`. `timeout` bounds every wait.
 pub fn serve<S: Space>(
@@ -134,6 +224,7 @@ pub fn serve<S: Space>(
     out: &Path,
     link: &mut dyn Transport,
     timeout: Duration,
+    backend: Backend,
 ) -> Result<()> {
     let cfg = scene
         .particle_config()
@@ -148,6 +239,10 @@ pub fn serve<S: Space>(
         n,
     ));
     let mut committed = dem.save();
+    let mut lig = match backend {
+        Backend::Native => None,
+        Backend::Liggghts => Some(LiggghtsEngine::new(&cfg, &mut dem, out)?),
+    };
     let frames_dir = out.join("vtk");
     std::fs::create_dir_all(&frames_dir)
         .with_context(|| format!("creating {}", frames_dir.display()))?;
@@ -211,9 +306,14 @@ pub fn serve<S: Space>(
                 // Rolling back to tⁿ is DEM work, counted with the sub-steps. (The fields were
                 // read into the forcing on receipt; `restore` leaves the forcing alone.)
                 let t0 = std::time::Instant::now();
-                dem.restore(&committed);
-                dem.compute_forces(false);
-                dem_steps += dem.advance_to(h.time + h.dt)?;
+                match &mut lig {
+                    None => {
+                        dem.restore(&committed);
+                        dem.compute_forces(false);
+                        dem_steps += dem.advance_to(h.time + h.dt)?;
+                    }
+                    Some(e) => dem_steps += e.advance(&mut dem, h.time + h.dt, h.dt)?,
+                }
                 dem_seconds += t0.elapsed().as_secs_f64();
                 // The State is packed straight into the shared-memory sample.
                 let mut r = Header::new(Kind::State, n, sf);
@@ -225,6 +325,9 @@ pub fn serve<S: Space>(
             Some(Kind::Commit) => {
                 let t0 = std::time::Instant::now();
                 committed.clone_from(&dem.state);
+                if let Some(e) = &mut lig {
+                    e.commit(&dem)?;
+                }
                 dem_seconds += t0.elapsed().as_secs_f64();
                 if h.flags & FLAG_FRAME != 0 {
                     let t1 = std::time::Instant::now();

@@ -231,14 +231,22 @@ fn particle_worker(
         let mut link =
             exchange::shm::ShmEnd::open(run_id, exchange::Side::Particles, 1 << 16, timeout)?;
         link.set_wait(wait);
-        coupled_particles::serve::<particles::Plane>(scene, out, &mut link, timeout)
+        coupled_particles::serve::<particles::Plane>(scene, out, &mut link, timeout, backend)
     })?;
-    println!("done");
+    // On a line of its own: LIGGGHTS writes to standard output without ending its line
+    // (`read_restart` prints the restart's version, `-screen none` notwithstanding).
+    println!("\ndone");
     Ok(())
 }
 
 /// Both solvers of a coupled scene in this process, over channels (the test transport).
-fn run_in_process(scene: &Scene, out: &Path, run_id: &str, timeout: Duration) -> Result<()> {
+fn run_in_process(
+    scene: &Scene,
+    out: &Path,
+    run_id: &str,
+    timeout: Duration,
+    backend: particle_process::Backend,
+) -> Result<()> {
     let (mut fluid_end, mut particle_end) = exchange::local::pair();
     let particle_scene = scene.clone();
     let particle_out = out.to_path_buf();
@@ -248,6 +256,7 @@ fn run_in_process(scene: &Scene, out: &Path, run_id: &str, timeout: Duration) ->
             &particle_out,
             &mut particle_end,
             timeout,
+            backend,
         )
     });
     let fluid = fluid_process::run(scene, out, run_id, Some(&mut fluid_end), timeout, false);
@@ -377,6 +386,7 @@ fn run(args: &RunArgs) -> Result<()> {
             &out,
             &run_id,
             Duration::from_secs_f64(0.5 * stall_timeout),
+            backend,
         );
         if r.is_ok() && !quiet {
             print_summary(&out, started.elapsed().as_secs_f64());

@@ -41,16 +41,14 @@ impl Backend {
     /// Whether this backend can run the particles of `scene`: the first field that asks for
     /// something it cannot do, as an error, before anything starts.
     pub fn check(self, scene: &Scene) -> Result<()> {
-        let Some(cfg) = &scene.particles else {
+        let Some(cfg) = scene.particle_config() else {
             return Ok(());
         };
         match self {
             Backend::Native => Ok(()),
             #[cfg(feature = "liggghts")]
-            Backend::Liggghts => {
-                particles::liggghts::check(cfg, scene.dimension, scene.fluid.is_some())
-                    .context("invalid scene for the LIGGGHTS backend")
-            }
+            Backend::Liggghts => particles::liggghts::check(&cfg, scene.dimension)
+                .context("invalid scene for the LIGGGHTS backend"),
             #[cfg(not(feature = "liggghts"))]
             Backend::Liggghts => {
                 let _ = cfg;

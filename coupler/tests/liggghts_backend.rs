@@ -138,9 +138,11 @@ fn what_liggghts_cannot_do_is_refused_before_the_run() {
             "particles.contact.normal_stiffness",
         ),
         (
-            "coupled",
-            std::fs::read_to_string(root.join("cases/settling_disc.toml")).unwrap(),
-            "does not couple to the fluid yet",
+            "sloped wall",
+            std::fs::read_to_string(root.join("cases/settling_disc.toml"))
+                .unwrap()
+                .replace("[[0.0, 0.36], [0.0, 0.0]", "[[0.0, 0.36], [0.01, 0.0]"),
+            "has segments parallel to x or y only",
         ),
     ];
     for (name, text, needle) in cases {
@@ -149,5 +151,76 @@ fn what_liggghts_cannot_do_is_refused_before_the_run() {
         assert!(!ok, "{name} ran");
         assert!(err.contains(needle), "{name}: {err}");
         assert!(!out.join("series.csv").exists(), "{name} wrote output");
+    }
+}
+
+/// The mean of column `name` over `from ≤ t ≤ to` of a run's `series.csv`.
+fn mean_over(out: &Path, name: &str, from: f64, to: f64) -> f64 {
+    let text = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let k = header.iter().position(|h| *h == name).unwrap();
+    let v: Vec<f64> = lines
+        .map(|l| {
+            l.split(',')
+                .map(|x| x.parse().unwrap())
+                .collect::<Vec<f64>>()
+        })
+        .filter(|r| r[0] >= from - 1e-9 && r[0] <= to + 1e-9)
+        .map(|r| r[k])
+        .collect();
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// The coupled cases with the particles in LIGGGHTS (fluid forces linearized at each
+/// particle's last iterate, applied at every LIGGGHTS sub-step; rollback by restart): the
+/// settling disc's terminal velocity over 0.3–0.6 s and the suspension's mean settling velocity
+/// over 0.08–0.18 s within 1% of the native backend (measured: +0.002% and −0.04%), and both
+/// runs' Newton iterations median ≤ 5.
+#[test]
+fn coupled_cases_agree_across_backends() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    for (case, end, probe, from, to) in [
+        (
+            "settling_disc",
+            ("end = 1.0", "end = 0.6"),
+            "particle_vy:0",
+            0.3,
+            0.6,
+        ),
+        (
+            "suspension",
+            ("end = 0.4", "end = 0.18"),
+            "mean_vy",
+            0.08,
+            0.18,
+        ),
+    ] {
+        let text = std::fs::read_to_string(root.join(format!("cases/{case}.toml")))
+            .unwrap()
+            .replace(end.0, end.1);
+        assert!(text.contains(end.1), "{case}: no `{}` line", end.0);
+        let dir = temp_dir("liggghts", &format!("coupled-{case}"));
+        let (ok, err, native) = run_scene(&dir, &text, &[]);
+        assert!(ok, "{err}");
+        let (ok, err, lig) = run_scene(&dir, &text, &["--particles", "liggghts"]);
+        assert!(ok, "{err}");
+        let (a, b) = (
+            mean_over(&native, probe, from, to),
+            mean_over(&lig, probe, from, to),
+        );
+        println!(
+            "{case}: {probe} native {a:.6}, LIGGGHTS {b:.6} ({:+.3}%)",
+            100.0 * (b / a - 1.0)
+        );
+        assert!((b / a - 1.0).abs() < 0.01);
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(lig.join("summary.json")).unwrap())
+                .unwrap();
+        assert!(summary["newton_iterations"]["median"].as_f64().unwrap() <= 5.0);
+        assert!(
+            !lig.join("liggghts.restart").exists(),
+            "the restart file is left behind"
+        );
     }
 }

@@ -5,7 +5,10 @@
 //! scene holds the initial particles (lattices, jitter, seeds) and, after every advance, the
 //! state LIGGGHTS computed, so probes and VTK frames are the same code for both backends.
 //!
-//! What runs so far: dry scenes of spheres (3D) or discs (2D: `dimension 2`, `fix enforce2d`),
+//! Coupled scenes take per-atom fluid forces linear in the velocity ([`LinearFluidForce`]) and
+//! roll back by restart files ([`LiggghtsDem::save`], [`LiggghtsDem::restore`]).
+//!
+//! What runs so far: scenes of spheres (3D) or discs (2D: `dimension 2`, `fix enforce2d`),
 //! with the Hertz–Mindlin law (`model hertz`) or the linear law at a given stiffness for
 //! particles of one size (`model hooke/stiffness`, absolute damping per kind of contact), one
 //! material and fixed planes normal to an axis. Everything else is refused before the run
@@ -191,13 +194,7 @@ impl Drop for Library {
 
 /// Whether LIGGGHTS can run the particles of a scene of dimension `dim`: the first field that
 /// asks for something it cannot do, as an error.
-pub fn check(cfg: &DemConfig, dim: u32, coupled: bool) -> Result<(), LiggghtsError> {
-    if coupled {
-        return Err(unsupported(
-            "particles",
-            "does not couple to the fluid yet: use `--particles native` for scenes with a fluid",
-        ));
-    }
+pub fn check(cfg: &DemConfig, dim: u32) -> Result<(), LiggghtsError> {
     if dim != 2 && dim != 3 {
         return Err(unsupported("dimension", "runs 2D and 3D scenes only"));
     }
@@ -253,36 +250,7 @@ pub fn check(cfg: &DemConfig, dim: u32, coupled: bool) -> Result<(), LiggghtsErr
             ));
         }
     }
-    for (k, w) in cfg.walls.iter().enumerate() {
-        let field = format!("particles.walls[{k}]");
-        match w {
-            WallConfig::Plane {
-                normal, velocity, ..
-            } => {
-                if velocity
-                    .as_ref()
-                    .is_some_and(|v| v.iter().any(|c| *c != 0.0))
-                {
-                    return Err(unsupported(
-                        format!("{field}.velocity"),
-                        "has fixed walls only for now",
-                    ));
-                }
-                if axis_of(normal).is_none() {
-                    return Err(unsupported(
-                        format!("{field}.normal"),
-                        "has planes normal to x, y or z only (`fix wall/gran ... primitive`)",
-                    ));
-                }
-            }
-            _ => {
-                return Err(unsupported(
-                    format!("{field}.kind"),
-                    "has plane walls only for now",
-                ))
-            }
-        }
-    }
+    plane_walls(cfg)?;
     for (k, p) in cfg.probes.iter().enumerate() {
         if matches!(p, ParticleProbe::ContactTime { .. }) {
             return Err(unsupported(
@@ -292,6 +260,91 @@ pub fn check(cfg: &DemConfig, dim: u32, coupled: bool) -> Result<(), LiggghtsErr
         }
     }
     Ok(())
+}
+
+/// A wall as LIGGGHTS runs it (`fix wall/gran ... primitive`): the plane normal to `axis` at
+/// `at`. A segment of a polyline becomes the infinite plane through it; `span` keeps the
+/// segment's extent (along the axis `span.0`) so that a particle reaching the plane beyond the
+/// segment's ends is an error, not a silent contact with a wall that is not there.
+#[derive(Debug, Clone)]
+struct PlaneWall {
+    axis: usize,
+    at: f64,
+    span: Option<(usize, f64, f64)>,
+    field: String,
+}
+
+/// The scene's walls as planes, or the first one that is not a fixed plane normal to an axis
+/// (or a polyline of segments parallel to x or y).
+fn plane_walls(cfg: &DemConfig) -> Result<Vec<PlaneWall>, LiggghtsError> {
+    let mut planes = Vec::new();
+    for (k, w) in cfg.walls.iter().enumerate() {
+        let field = format!("particles.walls[{k}]");
+        let velocity = match w {
+            WallConfig::Plane { velocity, .. }
+            | WallConfig::Polyline { velocity, .. }
+            | WallConfig::Triangle { velocity, .. } => velocity,
+        };
+        if velocity
+            .as_ref()
+            .is_some_and(|v| v.iter().any(|c| *c != 0.0))
+        {
+            return Err(unsupported(
+                format!("{field}.velocity"),
+                "has fixed walls only for now",
+            ));
+        }
+        match w {
+            WallConfig::Plane { point, normal, .. } => {
+                let axis = axis_of(normal).ok_or_else(|| {
+                    unsupported(
+                        format!("{field}.normal"),
+                        "has planes normal to x, y or z only (`fix wall/gran ... primitive`)",
+                    )
+                })?;
+                planes.push(PlaneWall {
+                    axis,
+                    at: point[axis],
+                    span: None,
+                    field,
+                });
+            }
+            WallConfig::Polyline { points, closed, .. } => {
+                let n = points.len();
+                let segments = if *closed { n } else { n.saturating_sub(1) };
+                for s in 0..segments {
+                    let (a, b) = (&points[s], &points[(s + 1) % n]);
+                    if a == b {
+                        continue;
+                    }
+                    let field = format!("{field}.points[{s}..{}]", (s + 1) % n);
+                    let (axis, along) = if a[0] == b[0] {
+                        (0, 1)
+                    } else if a[1] == b[1] {
+                        (1, 0)
+                    } else {
+                        return Err(unsupported(
+                            field,
+                            "has segments parallel to x or y only (each becomes a plane)",
+                        ));
+                    };
+                    planes.push(PlaneWall {
+                        axis,
+                        at: a[axis],
+                        span: Some((along, a[along].min(b[along]), a[along].max(b[along]))),
+                        field,
+                    });
+                }
+            }
+            WallConfig::Triangle { .. } => {
+                return Err(unsupported(
+                    format!("{field}.kind"),
+                    "has plane and polyline walls only for now",
+                ))
+            }
+        }
+    }
+    Ok(planes)
 }
 
 /// The axis (0, 1, 2) a normal lies along, if it does.
@@ -333,15 +386,22 @@ pub struct LiggghtsDem {
     lib: Library,
     dt: f64,
     steps: u64,
+    /// Time reached, s.
+    time: f64,
+    /// The time step of the last run (`dt`, or less to end a step exactly on its time).
+    step_dt: f64,
     /// No run since the setup or a restore: the next one sets up neighbour lists and forces.
     fresh: bool,
     prelude: Vec<String>,
     physics: Vec<String>,
     forces: Vec<String>,
-    /// The last restart file and the step count it holds.
-    saved: Option<(String, u64)>,
+    /// The last restart file and the step count and time it holds.
+    saved: Option<(String, u64, f64)>,
     /// Whether fluid forces are applied ([`LiggghtsDem::set_fluid_forces`]).
     fluid: bool,
+    walls: Vec<PlaneWall>,
+    /// How far beyond its radius a particle counts as at a wall (the neighbour skin), m.
+    reach: f64,
     scratch: Vec<f64>,
 }
 
@@ -371,7 +431,7 @@ impl LiggghtsDem {
         log: &Path,
         fluid: bool,
     ) -> Result<LiggghtsDem, LiggghtsError> {
-        check(cfg, S::DIM as u32, false)?;
+        check(cfg, S::DIM as u32)?;
         let mut lib = Library::open(log)?;
         let p = dem.particles();
         let m = &cfg.materials[0];
@@ -388,12 +448,10 @@ impl LiggghtsDem {
             }
             r_max = r_max.max(p.radius[i]);
         }
-        for w in &cfg.walls {
-            if let WallConfig::Plane { point, normal, .. } = w {
-                let k = axis_of(normal).expect("checked");
-                lo[k] = lo[k].min(point[k]);
-                hi[k] = hi[k].max(point[k]);
-            }
+        let walls = plane_walls(cfg)?;
+        for w in &walls {
+            lo[w.axis] = lo[w.axis].min(w.at);
+            hi[w.axis] = hi[w.axis].max(w.at);
         }
         let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
         for k in 0..3 {
@@ -528,15 +586,12 @@ impl LiggghtsDem {
                 d.join(" ")
             ));
         }
-        for (k, w) in cfg.walls.iter().enumerate() {
-            if let WallConfig::Plane { point, normal, .. } = w {
-                let axis = axis_of(normal).expect("checked");
-                tail.push(format!(
-                    "fix wall{k} all wall/gran model {model} primitive type {wall_type} {}plane {}{settings}",
-                    ["x", "y", "z"][axis],
-                    num(point[axis])
-                ));
-            }
+        for (k, w) in walls.iter().enumerate() {
+            tail.push(format!(
+                "fix wall{k} all wall/gran model {model} primitive type {wall_type} {}plane {}{settings}",
+                ["x", "y", "z"][w.axis],
+                num(w.at)
+            ));
         }
         if fluid {
             tail.extend(FLUID_FORCE.iter().map(|c| c.to_string()));
@@ -558,12 +613,16 @@ impl LiggghtsDem {
             lib,
             dt: dem.dt,
             steps: 0,
+            time: 0.0,
+            step_dt: dem.dt,
             fresh: true,
             prelude,
             physics,
             forces: tail,
             saved: None,
             fluid,
+            walls,
+            reach: dem.state.neighbours.skin,
             scratch: Vec::new(),
         })
     }
@@ -591,12 +650,36 @@ impl LiggghtsDem {
         Ok(())
     }
 
+    /// A particle at the plane of a segment beyond the segment's ends touches a wall that the
+    /// scene does not have: an error.
+    fn check_spans<S: Space>(&self, dem: &Dem<S>) -> Result<(), LiggghtsError> {
+        let p = dem.particles();
+        for w in &self.walls {
+            let Some((along, lo, hi)) = w.span else {
+                continue;
+            };
+            for i in 0..p.len() {
+                let x = S::to_xyz(p.x[i]);
+                let r = p.radius[i];
+                if (x[w.axis] - w.at).abs() < r + self.reach && (x[along] < lo || x[along] > hi) {
+                    return Err(LiggghtsError::Library(format!(
+                        "particle {} at ({:.4}, {:.4}) m reaches the plane of `{}` beyond the \
+                         segment's ends (the LIGGGHTS backend makes each segment an infinite \
+                         plane)",
+                        p.id[i], x[0], x[1], w.field
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Saves the whole state (particles, contact and wall histories, the step count) to the
     /// restart file `path`, for [`LiggghtsDem::restore`].
     pub fn save(&mut self, path: &Path) -> Result<(), LiggghtsError> {
         let file = plain_path(path)?;
         self.lib.command(&format!("write_restart {file}"));
-        self.saved = Some((file, self.steps));
+        self.saved = Some((file, self.steps, self.time));
         Ok(())
     }
 
@@ -605,7 +688,7 @@ impl LiggghtsDem {
     /// the fixes find their stored histories). The next advance from here repeats the one
     /// after the save bit for bit.
     pub fn restore(&mut self) -> Result<(), LiggghtsError> {
-        let (file, steps) = self
+        let (file, steps, time) = self
             .saved
             .clone()
             .ok_or_else(|| LiggghtsError::Library("restore before any save".into()))?;
@@ -622,16 +705,32 @@ impl LiggghtsDem {
             self.lib.command(c);
         }
         self.steps = steps;
+        self.time = time;
+        // The physics commands set the time step back to `dt`.
+        self.step_dt = self.dt;
         self.fresh = true;
         Ok(())
     }
 
-    /// Advances to time `t` (in whole steps of the native solver's `dt`) and copies positions,
-    /// velocities and spins into `dem`, whose time becomes LIGGGHTS'. Returns the steps run.
+    /// Advances to time `t` and copies positions, velocities and spins into `dem`, whose time
+    /// becomes `t`. The steps are the native solver's `dt`, or as many slightly shorter ones as
+    /// end exactly at `t` (a fluid step need not be a multiple of `dt`). Returns the steps run.
     pub fn advance_to<S: Space>(&mut self, dem: &mut Dem<S>, t: f64) -> Result<u64, LiggghtsError> {
-        let target = (t / self.dt).round() as u64;
-        let n = target.saturating_sub(self.steps);
+        let span = t - self.time;
+        let n = if span > 1e-12 * t.abs().max(self.dt) {
+            (span / self.dt * (1.0 - 1e-12)).ceil() as u64
+        } else {
+            0
+        };
         if n > 0 {
+            let step_dt = span / n as f64;
+            if (step_dt - self.dt).abs() > 1e-12 * self.dt && step_dt != self.step_dt {
+                self.lib.command(&format!("timestep {}", num(step_dt)));
+                self.step_dt = step_dt;
+            } else if (step_dt - self.dt).abs() <= 1e-12 * self.dt && self.step_dt != self.dt {
+                self.lib.command(&format!("timestep {}", num(self.dt)));
+                self.step_dt = self.dt;
+            }
             // The first run sets up neighbour lists and forces; later ones continue without
             // (a chain of `pre no post no` runs equals one long run, ../shared/FACTS.md).
             let cmd = if self.fresh {
@@ -640,7 +739,8 @@ impl LiggghtsDem {
                 format!("run {n} pre no post no")
             };
             self.lib.command(&cmd);
-            self.steps = target;
+            self.steps += n;
+            self.time = t;
             self.fresh = false;
         }
         if self.lib.natoms() != dem.particles().len() {
@@ -665,8 +765,9 @@ impl LiggghtsDem {
         for (w, c) in p.w.iter_mut().zip(s.chunks_exact(3)) {
             *w = S::angular_from_xyz([c[0], c[1], c[2]]);
         }
-        dem.state.t = self.steps as f64 * self.dt;
+        dem.state.t = self.time;
         dem.state.steps = self.steps;
+        self.check_spans(dem)?;
         Ok(n)
     }
 }
