@@ -1,10 +1,12 @@
-//! Wall time of the two particle backends side by side on the same scene: the coupler runs it
-//! with `--particles native` and `--particles liggghts`, alternately, `--rounds` times each,
-//! one thread each. Prints the medians of the run's wall time and of its `dem` phase, the
-//! particle steps per second of the `dem` phase, and the ratios (LIGGGHTS over native).
+//! Wall time of the two particle backends side by side on the same scenes: the coupler runs
+//! each with `--particles native` and `--particles liggghts`, alternately, `--rounds` times
+//! each, one thread each. Prints per scene the medians of the run's wall time, of its `dem`
+//! phase and of its `exchange` phase (a share of the wall time; coupled scenes), and the ratios
+//! LIGGGHTS over native.
 //!
 //! `cargo build --release --features coupler/liggghts &&
-//!  cargo run --release -p validation --bin backend_benchmark -- [--scene cases/settling_bed.toml] [--rounds 3]`
+//!  cargo run --release -p validation --bin backend_benchmark --
+//!  [--scenes cases/settling_bed.toml,cases/suspension.toml,cases/suspension_10k.toml] [--rounds 3]`
 
 use anyhow::{bail, Result};
 use clap::Parser;
@@ -14,10 +16,18 @@ use validation::{median, workspace_root};
 
 #[derive(Parser)]
 struct Args {
-    /// Scene (a dry 3D scene the LIGGGHTS backend runs).
-    #[arg(long, default_value = "cases/settling_bed.toml")]
-    scene: PathBuf,
-    /// Runs per backend.
+    /// Scenes that the LIGGGHTS backend runs.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_values_t = [
+            "cases/settling_bed.toml".to_string(),
+            "cases/suspension.toml".to_string(),
+            "cases/suspension_10k.toml".to_string(),
+        ]
+    )]
+    scenes: Vec<String>,
+    /// Runs per backend and scene.
     #[arg(long, default_value_t = 3)]
     rounds: usize,
     /// Output folder.
@@ -25,56 +35,71 @@ struct Args {
     out: PathBuf,
 }
 
+/// (wall, dem, exchange) seconds of one run.
+type Run = (f64, f64, f64);
+
 fn main() -> Result<()> {
     let args = Args::parse();
     let coupler = validation::coupler_binary()?;
-    let scene = if args.scene.is_absolute() {
-        args.scene.clone()
-    } else {
-        workspace_root().join(&args.scene)
-    };
     let backends = ["native", "liggghts"];
-    // (wall, dem, particle steps per second) per backend.
-    let mut runs: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new(); backends.len()];
-    for round in 0..args.rounds {
-        for (b, backend) in backends.iter().enumerate() {
-            let out = args.out.join(format!("{backend}_{round}"));
-            let status = Command::new(&coupler)
-                .args(["run", "--quiet", "--particles", backend, "--out"])
-                .arg(&out)
-                .arg(&scene)
-                .status()?;
-            if !status.success() {
-                bail!("the {backend} run failed (is the coupler built with `--features coupler/liggghts`?)");
-            }
-            let s: serde_json::Value =
-                serde_json::from_str(&std::fs::read_to_string(out.join("summary.json"))?)?;
-            let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
-            runs[b].push((
-                f(&s["wall_seconds"]),
-                f(&s["phase_seconds"]["dem"]),
-                f(&s["particles"]["particle_steps_per_second"]),
-            ));
-        }
-    }
     println!(
-        "{} ({} rounds each, alternating, one thread):",
-        args.scene.display(),
+        "{} rounds per backend and scene, alternating, one thread; medians:",
         args.rounds
     );
-    println!("| backend | wall s (median) | dem s (median) | particle steps/s of dem |");
-    println!("|---|---|---|---|");
-    let mut medians = Vec::new();
-    for (b, backend) in backends.iter().enumerate() {
-        let column = |k: fn(&(f64, f64, f64)) -> f64| median(runs[b].iter().map(k).collect());
-        let m = (column(|r| r.0), column(|r| r.1), column(|r| r.2));
-        println!("| {backend} | {:.2} | {:.2} | {:.3e} |", m.0, m.1, m.2);
-        medians.push(m);
+    println!("| scene | backend | wall s | dem s | exchange | LIGGGHTS / native (wall, dem) |");
+    println!("|---|---|---|---|---|---|");
+    for scene in &args.scenes {
+        let path = PathBuf::from(scene);
+        let path = if path.is_absolute() {
+            path
+        } else {
+            workspace_root().join(path)
+        };
+        let name = path
+            .file_stem()
+            .map_or("scene".into(), |s| s.to_string_lossy());
+        let mut runs: Vec<Vec<Run>> = vec![Vec::new(); backends.len()];
+        for round in 0..args.rounds {
+            for (b, backend) in backends.iter().enumerate() {
+                let out = args.out.join(format!("{name}_{backend}_{round}"));
+                let status = Command::new(&coupler)
+                    .args(["run", "--quiet", "--particles", backend, "--out"])
+                    .arg(&out)
+                    .arg(&path)
+                    .status()?;
+                if !status.success() {
+                    bail!("{scene}: the {backend} run failed (is the coupler built with `--features coupler/liggghts`?)");
+                }
+                let s: serde_json::Value =
+                    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json"))?)?;
+                let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+                runs[b].push((
+                    f(&s["wall_seconds"]),
+                    f(&s["phase_seconds"]["dem"]),
+                    f(&s["phase_seconds"]["exchange"]),
+                ));
+            }
+        }
+        let m: Vec<Run> = runs
+            .iter()
+            .map(|r| {
+                let column = |k: fn(&Run) -> f64| median(r.iter().map(k).collect());
+                (column(|r| r.0), column(|r| r.1), column(|r| r.2))
+            })
+            .collect();
+        for (b, backend) in backends.iter().enumerate() {
+            let ratio = if b == 1 {
+                format!("{:.2}, {:.2}", m[1].0 / m[0].0, m[1].1 / m[0].1)
+            } else {
+                String::new()
+            };
+            println!(
+                "| {name} | {backend} | {:.2} | {:.2} | {:.2}% | {ratio} |",
+                m[b].0,
+                m[b].1,
+                100.0 * m[b].2 / m[b].0
+            );
+        }
     }
-    println!(
-        "LIGGGHTS / native: wall {:.2}, dem {:.2}",
-        medians[1].0 / medians[0].0,
-        medians[1].1 / medians[0].1
-    );
     Ok(())
 }
