@@ -138,6 +138,12 @@ fn what_liggghts_cannot_do_is_refused_before_the_run() {
             "particles.contact.normal_stiffness",
         ),
         (
+            "two sizes",
+            std::fs::read_to_string(root.join("cases/discs_2d.toml")).unwrap()
+                + "\n[[particles.single]]\nposition = [0.05, 0.09]\nradius = 0.001\n",
+            "particles.single[0].radius",
+        ),
+        (
             "sloped wall",
             std::fs::read_to_string(root.join("cases/settling_disc.toml"))
                 .unwrap()

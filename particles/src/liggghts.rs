@@ -209,16 +209,22 @@ pub fn check(cfg: &DemConfig, dim: u32) -> Result<(), LiggghtsError> {
         // hooke/stiffness damps with one γ per pair of atom types; ours depends on the pair's
         // effective mass, which is one value per kind of contact only if all particles are
         // alike.
-        let radii: Vec<f64> = cfg
+        let radii: Vec<(String, f64)> = cfg
             .lattice
             .iter()
-            .map(|l| l.radius)
-            .chain(cfg.single.iter().map(|s| s.radius))
+            .enumerate()
+            .map(|(k, l)| (format!("particles.lattice[{k}].radius"), l.radius))
+            .chain(
+                cfg.single
+                    .iter()
+                    .enumerate()
+                    .map(|(k, s)| (format!("particles.single[{k}].radius"), s.radius)),
+            )
             .collect();
-        for (k, &r) in radii.iter().enumerate() {
-            if r != radii[0] {
+        for (field, r) in &radii {
+            if *r != radii[0].1 {
                 return Err(unsupported(
-                    format!("particles (group {k}).radius"),
+                    field.clone(),
                     "maps the linear law for particles of one size only (its damping is per \
                      pair of atom types, ours per pair of masses)",
                 ));
