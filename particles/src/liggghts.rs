@@ -59,6 +59,7 @@ mod ffi {
         pub fn lammps_command(ptr: *mut c_void, cmd: *const c_char) -> *mut c_char;
         pub fn lammps_get_natoms(ptr: *mut c_void) -> c_int;
         pub fn lammps_extract_atom(ptr: *mut c_void, name: *const c_char) -> *mut c_void;
+        pub fn lammps_extract_global(ptr: *mut c_void, name: *const c_char) -> *mut c_void;
         pub fn lammps_extract_fix(
             ptr: *mut c_void,
             id: *const c_char,
@@ -123,6 +124,17 @@ impl Library {
         unsafe { ffi::lammps_get_natoms(self.handle) as usize }
     }
 
+    /// Atoms owned by this (the only) process.
+    fn nlocal(&self) -> usize {
+        let name = CString::new("nlocal").expect("no NUL");
+        // SAFETY: `nlocal` is an int of the open instance.
+        unsafe {
+            let p = ffi::lammps_extract_global(self.handle, name.as_ptr()) as *const c_int;
+            assert!(!p.is_null(), "LIGGGHTS has no nlocal");
+            *p as usize
+        }
+    }
+
     /// `count` doubles per atom of per-atom quantity `name`, in atom id order.
     fn gather(&self, name: &str, count: usize, out: &mut Vec<f64>) {
         out.resize(self.natoms() * count, 0.0);
@@ -160,11 +172,12 @@ impl Library {
     /// Writes `values[id − 1]` (`N` per atom) into the per-atom array of `fix property/atom`
     /// `fix`, whose rows are in LIGGGHTS' local order: each row is found by its atom's id.
     fn write_fix_rows<const N: usize>(&mut self, fix: &str, values: &[[f64; N]]) {
-        let n = self.natoms();
+        let n = self.nlocal();
         assert_eq!(values.len(), n, "one row per atom");
+        assert_eq!(n, self.natoms(), "a serial run owns every atom");
         let name = CString::new("id").expect("no NUL");
         let id = CString::new(fix).expect("no NUL");
-        // SAFETY: in a serial run the first `natoms` local atoms are all atoms; `id` is their
+        // SAFETY: in a serial run the `nlocal` local atoms are all atoms; `id` is their
         // int tag array and the fix's per-atom array (style 1, type 2) has a row of N doubles
         // for each, as the fix was declared with N values. Both are extracted anew after any
         // run or restore, which may reallocate them.
@@ -350,7 +363,23 @@ fn plane_walls(cfg: &DemConfig) -> Result<Vec<PlaneWall>, LiggghtsError> {
             }
         }
     }
-    Ok(planes)
+    // Walls on one plane are one wall: two collinear segments of a polyline (or a plane given
+    // twice) would otherwise push twice, and a particle on one segment would be "beyond the
+    // ends" of the other. Their spans are joined (the segments of one straight wall touch).
+    let mut merged: Vec<PlaneWall> = Vec::new();
+    for w in planes {
+        match merged.iter_mut().find(|m| m.axis == w.axis && m.at == w.at) {
+            Some(m) => {
+                m.span = match (m.span, w.span) {
+                    (Some((k, a, b)), Some((_, c, d))) => Some((k, a.min(c), b.max(d))),
+                    _ => None,
+                };
+                m.field = format!("{} and {}", m.field, w.field);
+            }
+            None => merged.push(w),
+        }
+    }
+    Ok(merged)
 }
 
 /// The axis (0, 1, 2) a normal lies along, if it does.
@@ -416,12 +445,15 @@ const PRELUDE: usize = 7;
 
 /// A path LIGGGHTS can read in a command: UTF-8 without whitespace.
 fn plain_path(path: &Path) -> Result<String, LiggghtsError> {
+    // `*` and `%` in a restart file name are LIGGGHTS' step and process wildcards.
     path.to_str()
-        .filter(|s| !s.is_empty() && !s.contains(char::is_whitespace))
+        .filter(|s| {
+            !s.is_empty() && !s.contains(|c: char| c.is_whitespace() || c == '*' || c == '%')
+        })
         .map(str::to_string)
         .ok_or_else(|| {
             LiggghtsError::Library(format!(
-                "the path {} must be UTF-8 without spaces",
+                "the path {} must be UTF-8 without spaces, `*` or `%`",
                 path.display()
             ))
         })
@@ -512,6 +544,8 @@ impl LiggghtsDem {
             format!("create_box {wall_type} domain"),
             format!("neighbor {} bin", num(dem.state.neighbours.skin)),
             "neigh_modify delay 0".into(),
+            // A particle leaving the (shrink-wrapped) box is an error, not silently dropped.
+            "thermo_modify lost error".into(),
         ];
         // A property of every pair of the `wall_type` types: (particle–particle, particle–wall).
         let pairs = |name: &str, pp: f64, pw: f64| {
@@ -730,12 +764,17 @@ impl LiggghtsDem {
         };
         if n > 0 {
             let step_dt = span / n as f64;
-            if (step_dt - self.dt).abs() > 1e-12 * self.dt && step_dt != self.step_dt {
+            let step_dt = if (step_dt - self.dt).abs() <= 1e-12 * self.dt {
+                self.dt
+            } else {
+                step_dt
+            };
+            if step_dt != self.step_dt {
                 self.lib.command(&format!("timestep {}", num(step_dt)));
                 self.step_dt = step_dt;
-            } else if (step_dt - self.dt).abs() <= 1e-12 * self.dt && self.step_dt != self.dt {
-                self.lib.command(&format!("timestep {}", num(self.dt)));
-                self.step_dt = self.dt;
+                // `timestep` alone does not reach the integrator: it takes Δt at its `init`,
+                // which only a run with `pre yes` calls.
+                self.fresh = true;
             }
             // The first run sets up neighbour lists and forces; later ones continue without
             // (a chain of `pre no post no` runs equals one long run, ../shared/FACTS.md).

@@ -161,8 +161,47 @@ radius = 0.001
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A sphere in free fall, advanced in outer steps of 2 and of 1.5 DEM steps in turn: each
+/// advance ends exactly on its time (two shortened steps for 1.5), and velocity Verlet is exact
+/// under constant gravity,
+/// so v = −g t and z = z₀ − ½ g t² to round-off at every outer step. (A new `timestep`
+/// reaches the integrator only through a run's setup: without it the shortened steps moved
+/// the sphere by the old Δt, 2.5e-7 relative off in z.)
+fn free_fall_ends_each_advance_on_time() {
+    let cfg = config(
+        r#"
+contact = { model = "hertz" }
+dt = 1e-5
+[[single]]
+position = [0.5, 0.5, 1.0]
+radius = 0.002
+"#,
+    );
+    let g = 9.81;
+    let mut dem = cfg.build::<Space3>(&[0.0, 0.0, -g]).unwrap();
+    let dir = std::env::temp_dir().join(format!("liggghts-fall-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut lig = LiggghtsDem::new(&cfg, &dem, &dir.join("log"), false).unwrap();
+    let mut t = 0.0;
+    for k in 0..400 {
+        // Outer steps of 2 DEM steps and of 1.5, in turn: Δt changes at every advance.
+        t += if k % 2 == 0 { 2e-5 } else { 1.5e-5 };
+        lig.advance_to(&mut dem, t).unwrap();
+        let (x, v) = (dem.particles().x[0], dem.particles().v[0]);
+        assert!((v.z + g * t).abs() < 1e-12, "v_z = {} at t = {t}", v.z);
+        assert!(
+            (x.z - (1.0 - 0.5 * g * t * t)).abs() < 1e-12,
+            "z = {} at t = {t}",
+            x.z
+        );
+        assert!((dem.time() - t).abs() < 1e-15);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn what_the_coupling_needs_of_liggghts() {
+    free_fall_ends_each_advance_on_time();
     rollback_repeats::<Space3>(SPHERES, &[0.0, 0.0, -9.81], "spheres");
     rollback_repeats::<Plane>(DISCS, &[0.0, -9.81], "discs");
     fluid_force_gives_the_relaxation();

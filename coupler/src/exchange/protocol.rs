@@ -109,8 +109,10 @@ pub struct PayloadWriter<'a> {
 }
 
 impl<'a> PayloadWriter<'a> {
-    /// A writer that fills `out` from its start.
-    pub fn new(out: &'a mut [MaybeUninit<f64>]) -> PayloadWriter<'a> {
+    /// A writer that fills `out` from its start. Crate-private: a caller's filler must not be
+    /// able to put a writer over another buffer in place of the transport's, whose count the
+    /// transport trusts before it sends.
+    pub(crate) fn new(out: &'a mut [MaybeUninit<f64>]) -> PayloadWriter<'a> {
         PayloadWriter { out, written: 0 }
     }
 
