@@ -66,6 +66,7 @@ pub fn run_workers(
     mut on_progress: impl FnMut(Progress),
 ) -> Result<()> {
     let exe = std::env::current_exe().context("cannot locate the coupler executable")?;
+    let started = std::time::SystemTime::now();
     let (tx, rx) = mpsc::channel::<(usize, Option<String>)>();
     let mut children: Vec<Child> = Vec::new();
     let mut stderr_readers = Vec::new();
@@ -119,9 +120,16 @@ pub fn run_workers(
      -> anyhow::Error {
         children.iter_mut().for_each(stop);
         let reader = readers[k].take();
-        match reader {
+        let e = match reader {
             Some(r) => with_stderr(e, r),
             None => e,
+        };
+        // LIGGGHTS reports a bad command only to its log and then exits the process.
+        match liggghts_error(&out.join("liggghts.log"), started) {
+            Some(line) if workers[k].0 == Worker::Particles => {
+                anyhow::anyhow!("{e}\nLIGGGHTS said: {line}")
+            }
+            _ => e,
         }
     };
     while finished.iter().any(|f| !f) {
@@ -178,6 +186,21 @@ pub fn run_workers(
     Ok(())
 }
 
+/// The last `ERROR` line of a LIGGGHTS log written since `since` (none from an earlier run).
+fn liggghts_error(log: &Path, since: std::time::SystemTime) -> Option<String> {
+    let fresh = std::fs::metadata(log)
+        .and_then(|m| m.modified())
+        .is_ok_and(|t| t >= since);
+    if !fresh {
+        return None;
+    }
+    let text = std::fs::read_to_string(log).ok()?;
+    text.lines()
+        .rev()
+        .find(|l| l.trim_start().starts_with("ERROR"))
+        .map(|l| l.trim().to_string())
+}
+
 /// Appends the last lines the worker wrote to standard error.
 fn with_stderr(e: anyhow::Error, err_reader: std::thread::JoinHandle<String>) -> anyhow::Error {
     let err = err_reader.join().unwrap_or_default();
@@ -209,4 +232,33 @@ fn parse_progress(line: &str) -> Option<Progress> {
         dt: it.next()?.parse().ok()?,
         iterations: it.next()?.parse().ok()?,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::liggghts_error;
+    use std::time::{Duration, SystemTime};
+
+    /// The last ERROR line of a log written during the run; nothing from an older log or
+    /// without one.
+    #[test]
+    fn the_error_line_of_a_liggghts_log() {
+        let dir = std::env::temp_dir().join(format!("liggghts-log-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let log = dir.join("liggghts.log");
+        let before = SystemTime::now() - Duration::from_secs(5);
+        assert_eq!(liggghts_error(&log, before), None);
+        std::fs::write(
+            &log,
+            "Created 1 atoms\nERROR: first (a.cpp:1)\nsome output\n ERROR: Lost atoms: original 2 current 1 (./src/thermo.cpp:389)\n",
+        )
+        .unwrap();
+        assert_eq!(
+            liggghts_error(&log, before).as_deref(),
+            Some("ERROR: Lost atoms: original 2 current 1 (./src/thermo.cpp:389)")
+        );
+        let later = SystemTime::now() + Duration::from_secs(60);
+        assert_eq!(liggghts_error(&log, later), None);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -89,7 +89,10 @@ mod ffi {
 const DOUBLE: c_int = 1;
 
 /// One LIGGGHTS instance. Its screen output is off (the particle process's standard output
-/// carries the progress protocol); its log goes to a file.
+/// carries the progress protocol); its log goes to a file. LIGGGHTS writes the errors that all
+/// processes raise (`Error::all`, a bad command) to the log before it exits; those of one
+/// process (`Error::one`, e.g. a restart file it cannot open) only to the screen, and a screen
+/// file would lose them (MPI_Abort exits without flushing it).
 struct Library {
     handle: *mut c_void,
 }
