@@ -172,11 +172,11 @@ impl Library {
 }
 
 impl Library {
-    /// Writes `values[id − 1]` (`N` per atom) into the per-atom array of `fix property/atom`
-    /// `fix`, whose rows are in LIGGGHTS' local order: each row is found by its atom's id.
-    fn write_fix_rows<const N: usize>(&mut self, fix: &str, values: &[[f64; N]]) {
+    /// Writes `row(id − 1)` (`N` values per atom) into the per-atom array of `fix
+    /// property/atom` `fix`, whose rows are in LIGGGHTS' local order: each row is found by its
+    /// atom's id.
+    fn write_fix_rows<const N: usize>(&mut self, fix: &str, row: impl Fn(usize) -> [f64; N]) {
         let n = self.nlocal();
-        assert_eq!(values.len(), n, "one row per atom");
         assert_eq!(n, self.natoms(), "a serial run owns every atom");
         let name = CString::new("id").expect("no NUL");
         let id = CString::new(fix).expect("no NUL");
@@ -194,8 +194,8 @@ impl Library {
             );
             for i in 0..n {
                 let tag = *tags.add(i) as usize;
-                let row = std::slice::from_raw_parts_mut(*rows.add(i), N);
-                row.copy_from_slice(&values[tag - 1]);
+                let out = std::slice::from_raw_parts_mut(*rows.add(i), N);
+                out.copy_from_slice(&row(tag - 1));
             }
         }
     }
@@ -682,14 +682,10 @@ impl LiggghtsDem {
                 self.lib.natoms()
             )));
         }
-        let rows: Vec<[f64; 7]> = forces
-            .iter()
-            .map(|f| {
-                let (u, b) = (f.velocity, f.rest);
-                [f.beta, u[0], u[1], u[2], b[0], b[1], b[2]]
-            })
-            .collect();
-        self.lib.write_fix_rows("fluid", &rows);
+        self.lib.write_fix_rows("fluid", |i| {
+            let (f, u, b) = (&forces[i], forces[i].velocity, forces[i].rest);
+            [f.beta, u[0], u[1], u[2], b[0], b[1], b[2]]
+        });
         Ok(())
     }
 

@@ -3,21 +3,11 @@
 
 use particles::contact::hertz;
 use particles::contact::linear;
-use particles::{Dem, DemConfig, Plane, Space, Space3};
+use particles::{Dem, Plane, Space, Space3};
 
-fn config(text: &str) -> DemConfig {
-    toml::from_str(text).expect("test scene parses")
-}
+mod common;
 
-const GLASS: &str = r#"
-[[materials]]
-name = "glass"
-density = 2500.0
-youngs_modulus = 5e6
-poisson_ratio = 0.3
-restitution = 0.5
-friction = 0.5
-"#;
+use common::{config, GLASS};
 
 /// Runs until the first contact has ended; returns (impact speed, rebound speed, duration)
 /// of the relative normal motion along axis `k`, measured per step.

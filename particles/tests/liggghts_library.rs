@@ -11,20 +11,12 @@
 use particles::liggghts::{LiggghtsDem, LinearFluidForce};
 use particles::{DemConfig, Plane, Space, Space3};
 
+mod common;
+
 /// The scene's `[particles]` table with the glass of the DEM cross-checks.
 fn config(text: &str) -> DemConfig {
-    toml::from_str(&format!("{text}{GLASS}")).expect("test scene parses")
+    common::config(&format!("{text}{}", common::GLASS))
 }
-
-const GLASS: &str = r#"
-[[materials]]
-name = "glass"
-density = 2500.0
-youngs_modulus = 5e6
-poisson_ratio = 0.3
-restitution = 0.5
-friction = 0.5
-"#;
 
 /// 3D: 27 spheres dropped in a heap onto a floor between two walls (many contacts, sliding).
 const SPHERES: &str = r#"

@@ -1,10 +1,10 @@
 //! Moving walls and rolling resistance against theory.
 
-use particles::{Dem, DemConfig, Plane, Space3};
+use particles::{Dem, Plane, Space3};
 
-fn config(text: &str) -> DemConfig {
-    toml::from_str(text).expect("test scene parses")
-}
+mod common;
+
+use common::config;
 
 /// A plane moving at v_w hits a disc at rest (no gravity): the disc leaves at (1 + e) v_w, the
 /// result of an impact on a body of infinite mass.

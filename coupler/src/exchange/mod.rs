@@ -112,10 +112,8 @@ pub trait Transport {
         fill: &mut dyn FnMut(&mut PayloadWriter),
     ) -> Result<(), ExchangeError> {
         let mut payload = Vec::with_capacity(len);
-        let mut writer = PayloadWriter::new(&mut payload.spare_capacity_mut()[..len]);
-        fill(&mut writer);
-        check_written(writer.written(), len)?;
-        // SAFETY: the writer wrote all `len` values.
+        protocol::fill_payload(&mut payload.spare_capacity_mut()[..len], fill)?;
+        // SAFETY: `fill_payload` succeeded: all `len` values are written.
         unsafe { payload.set_len(len) };
         self.send(header, &payload)
     }
@@ -149,17 +147,6 @@ pub trait Transport {
             payload.clear();
             payload.extend_from_slice(data);
         })
-    }
-}
-
-/// The error of a `send_with` whose `fill` wrote `written` of `len` values.
-pub(crate) fn check_written(written: usize, len: usize) -> Result<(), ExchangeError> {
-    if written == len {
-        Ok(())
-    } else {
-        Err(ExchangeError::Protocol(format!(
-            "a message of {len} values was sent with {written} written"
-        )))
     }
 }
 

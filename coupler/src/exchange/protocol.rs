@@ -109,10 +109,10 @@ pub struct PayloadWriter<'a> {
 }
 
 impl<'a> PayloadWriter<'a> {
-    /// A writer that fills `out` from its start. Crate-private: a caller's filler must not be
-    /// able to put a writer over another buffer in place of the transport's, whose count the
-    /// transport trusts before it sends.
-    pub(crate) fn new(out: &'a mut [MaybeUninit<f64>]) -> PayloadWriter<'a> {
+    /// A writer that fills `out` from its start. Private: a caller's filler must not be able
+    /// to put a writer over another buffer in place of the transport's, whose count
+    /// [`fill_payload`] trusts.
+    fn new(out: &'a mut [MaybeUninit<f64>]) -> PayloadWriter<'a> {
         PayloadWriter { out, written: 0 }
     }
 
@@ -129,6 +129,26 @@ impl<'a> PayloadWriter<'a> {
     /// Values written so far.
     pub fn written(&self) -> usize {
         self.written
+    }
+}
+
+/// Lets `fill` write the whole of `out` (a loaned sample, or a buffer the size of the
+/// payload). Writing fewer values is an error, and then `out` may be left partly uninitialized
+/// (the caller drops it); on success every value of `out` is written.
+pub(crate) fn fill_payload(
+    out: &mut [MaybeUninit<f64>],
+    fill: &mut dyn FnMut(&mut PayloadWriter),
+) -> Result<(), super::ExchangeError> {
+    let len = out.len();
+    let mut writer = PayloadWriter::new(out);
+    fill(&mut writer);
+    let written = writer.written();
+    if written == len {
+        Ok(())
+    } else {
+        Err(super::ExchangeError::Protocol(format!(
+            "a message of {len} values was sent with {written} written"
+        )))
     }
 }
 

@@ -6,7 +6,7 @@
 //! and otherwise gives up at its deadline.
 
 use super::protocol::PayloadWriter;
-use super::{check_written, protocol, ExchangeError, Header, Sequencer, Side, Transport, Wait};
+use super::{protocol, ExchangeError, Header, Sequencer, Side, Transport, Wait};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -224,10 +224,8 @@ impl Transport for ShmEnd {
             .publisher
             .loan_slice_uninit(len)
             .map_err(ipc("loaning a sample"))?;
-        let mut writer = PayloadWriter::new(sample.payload_mut());
-        fill(&mut writer);
-        check_written(writer.written(), len)?;
-        // SAFETY: the writer wrote all `len` values.
+        protocol::fill_payload(sample.payload_mut(), fill)?;
+        // SAFETY: `fill_payload` succeeded: all `len` values are written.
         let mut sample = unsafe { sample.assume_init() };
         let checksum = protocol::checksum(sample.payload());
         *sample.user_header_mut() = self.seq.stamp(header, checksum);
