@@ -154,7 +154,11 @@ fn run_inner(
             summary.rejected_attempts += r.rejected;
             summary.remesh_skipped_steps += usize::from(r.changes.skipped);
             let vs = &mut summary.fluid_volume;
-            let remesh = (r.volume_after_remesh - r.volume_before_remesh) / v0;
+            let outflow = r.changes.outflow_volume;
+            vs.outflow += outflow;
+            vs.volume_control_added += r.changes.control.added;
+            vs.volume_control_removed += r.changes.control.removed;
+            let remesh = (r.volume_after_remesh - r.volume_before_remesh + outflow) / v0;
             if remesh.abs() > vs.max_remesh_relative_change {
                 vs.max_remesh_relative_change = remesh.abs();
                 vs.max_remesh_change_time = solver.t;
@@ -162,8 +166,11 @@ fn run_inner(
             vs.remesh_relative_change_total += remesh;
             vs.solve_relative_change_total += (r.volume - r.volume_after_remesh) / v0;
             vs.max_relative_change = vs.max_relative_change.max(((r.volume - v0) / v0).abs());
+            let error = ((r.volume + vs.outflow - v0) / v0).abs();
+            vs.max_conservation_error = vs.max_conservation_error.max(error);
             if solver.t <= reference_time * (1.0 + 1e-12) {
                 vs.max_relative_change_to_reference_time = vs.max_relative_change;
+                vs.max_conservation_error_to_reference_time = vs.max_conservation_error;
             }
             if let Some(w) = &mut summary.water_volume {
                 w.r#final = WaterVolume::of(&solver.nodes, &solver.mesh, &mut node_volumes);
@@ -242,6 +249,7 @@ fn run_inner(
     summary.momentum = momentum.stats();
     summary.t_end = solver.t;
     summary.fluid_volume.r#final = solver.volume();
+    summary.fluid_volume.drops_final = solver.drop_volume();
     summary.nodes.r#final = solver.nodes.len();
     summary.nodes.fluid_final = solver.nodes.fluid_count();
     let times = solver.times;

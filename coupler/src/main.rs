@@ -495,7 +495,7 @@ fn print_summary(out: &Path, wall: f64) {
 fn print_fluid_line(s: &serde_json::Value, wall: f64) {
     let vol = &s["fluid_volume"];
     println!(
-        "{}: {} steps to t = {:.4} s in {:.1} s; Newton iterations mean {:.2}, max {}; volume change {:+.3}% (max {:.3}%, {:.3}% up to t = {} s; largest remesh jump {:.3}%)",
+        "{}: {} steps to t = {:.4} s in {:.1} s; Newton iterations mean {:.2}, max {}; volume change {:+.3}%, {:.3}% of it out of the container (conservation error max {:.3}%, {:.3}% up to t = {} s; largest remesh jump {:.3}%)",
         s["scene"].as_str().unwrap_or("?"),
         s["steps"],
         s["t_end"].as_f64().unwrap_or(0.0),
@@ -503,8 +503,9 @@ fn print_fluid_line(s: &serde_json::Value, wall: f64) {
         s["newton_iterations"]["mean"].as_f64().unwrap_or(0.0),
         s["newton_iterations"]["max"],
         100.0 * (vol["final"].as_f64().unwrap_or(0.0) / vol["initial"].as_f64().unwrap_or(1.0) - 1.0),
-        100.0 * vol["max_relative_change"].as_f64().unwrap_or(0.0),
-        100.0 * vol["max_relative_change_to_reference_time"].as_f64().unwrap_or(0.0),
+        100.0 * vol["outflow"].as_f64().unwrap_or(0.0) / vol["initial"].as_f64().unwrap_or(1.0),
+        100.0 * vol["max_conservation_error"].as_f64().unwrap_or(0.0),
+        100.0 * vol["max_conservation_error_to_reference_time"].as_f64().unwrap_or(0.0),
         vol["reference_time"],
         100.0 * vol["max_remesh_relative_change"].as_f64().unwrap_or(0.0),
     );

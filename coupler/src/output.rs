@@ -265,16 +265,27 @@ pub struct IterationStats {
     pub max: usize,
 }
 
-/// Volume statistics (m² per unit thickness in 2D).
+/// Volume statistics (m² per unit thickness in 2D). The fluid volume V is that of the mesh plus
+/// what the drops (fluid nodes in no element) carry; the outflow is the volume of drops that left
+/// the container (e.g. thrown over an open wall), so V + outflow is what the method conserves.
 #[derive(Debug, Clone, Copy, Default, Serialize)]
 pub struct VolumeStats {
     /// At t = 0.
     pub initial: f64,
     /// At the end.
     pub r#final: f64,
-    /// Largest |V(t) − V(0)| / V(0) over the run.
+    /// Of `final`, what the drops carry.
+    pub drops_final: f64,
+    /// Volume that left the container over the run.
+    pub outflow: f64,
+    /// Largest |V(t) − V(0)| / V(0) over the run: the fluid in the container.
     pub max_relative_change: f64,
-    /// Largest relative volume change caused by one remesh (node management + alpha shape).
+    /// Largest |V(t) + outflow(t) − V(0)| / V(0) over the run: the conservation error.
+    pub max_conservation_error: f64,
+    /// Largest |V(t) + outflow(t) − V(0)| / V(0) up to `reference_time`.
+    pub max_conservation_error_to_reference_time: f64,
+    /// Largest relative volume change caused by one remesh (node management, alpha shape and
+    /// volume control; what left the container in it not counted).
     pub max_remesh_relative_change: f64,
     /// Time of the step with that largest remesh change, s.
     pub max_remesh_change_time: f64,
@@ -282,8 +293,12 @@ pub struct VolumeStats {
     pub max_relative_change_to_reference_time: f64,
     /// The time of the scene's `[time] volume_reference` (default: the end), s.
     pub reference_time: f64,
-    /// Sum of the relative changes caused by remeshing.
+    /// Sum of the relative changes caused by remeshing (what left the container not counted).
     pub remesh_relative_change_total: f64,
+    /// Triangles the volume control added to / removed from the alpha shapes over the run.
+    pub volume_control_added: usize,
+    /// See `volume_control_added`.
+    pub volume_control_removed: usize,
     /// Sum of the relative changes during the solves (the discrete mass balance).
     pub solve_relative_change_total: f64,
 }

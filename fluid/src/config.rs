@@ -168,6 +168,10 @@ pub struct RemeshParams {
     /// becomes fluid) only when the fluid node is within this distance (× h) of it; 0 wets any
     /// segment the alpha shape reaches.
     pub wetting_distance: f64,
+    /// Volume control (see `mesh::volume_control`): a remesh keeps the fluid volume by adding
+    /// free-surface triangles with a circumradius up to this (× h, above `alpha`) or removing
+    /// free-surface triangles; 0 turns it off.
+    pub volume_control_radius: f64,
 }
 
 impl Default for RemeshParams {
@@ -179,6 +183,7 @@ impl Default for RemeshParams {
             insert_radius: 0.9,
             skip_displacement: 1e-3,
             wetting_distance: 0.5,
+            volume_control_radius: 1.5,
         }
     }
 }
@@ -274,6 +279,19 @@ impl FluidConfig {
                 "remesh.insert_radius",
                 format!(
                     "must be below remesh.alpha = {} (a triangle must be refined before the alpha shape drops it)",
+                    m.alpha
+                ),
+            );
+        }
+        non_negative(
+            "fluid.remesh.volume_control_radius",
+            m.volume_control_radius,
+        )?;
+        if m.volume_control_radius > 0.0 && m.volume_control_radius <= m.alpha {
+            return bad(
+                "fluid.remesh.volume_control_radius",
+                format!(
+                    "must be above remesh.alpha = {} (it adds triangles the alpha shape left out), or 0 to turn the volume control off",
                     m.alpha
                 ),
             );

@@ -49,6 +49,10 @@ pub struct Nodes {
     /// f^pf with respect to the fluid velocity, so that dense particle regions (where drag is
     /// stiff) converge. Set by the coupling; 0 without particles.
     pub drag_tangent: Vec<f64>,
+    /// The fluid volume a node carries while it is in no element (a drop flying ballistically),
+    /// m² per unit thickness: its nodal volume in the last mesh it belonged to. 0 for a node in
+    /// the mesh; given back to the mesh when the node re-enters it (see `mesh::volume_control`).
+    pub carried_volume: Vec<f64>,
     /// Pairs (lo, hi) of wall nodes that are neighbours along a wall polyline, sorted. Wall
     /// nodes are seeded first and never removed, so their indices stay valid for the whole run.
     pub wall_edges: Vec<(u32, u32)>,
@@ -76,6 +80,7 @@ impl Nodes {
         self.n_f_rate.push(0.0);
         self.f_pf.push(Vec2::zeros());
         self.drag_tangent.push(0.0);
+        self.carried_volume.push(0.0);
     }
 
     /// Is node `i` a fluid node?
@@ -109,6 +114,7 @@ impl Nodes {
         filter(&mut self.n_f_rate, keep);
         filter(&mut self.f_pf, keep);
         filter(&mut self.drag_tangent, keep);
+        filter(&mut self.carried_volume, keep);
     }
 
     /// Number of fluid nodes.

@@ -50,7 +50,7 @@ use crate::linear::{
     Factor, LdltSolver, LowerTriplets, LuSolver, MatrixBuilder, SpdSolver, Triplets,
 };
 use crate::mesh::node_management::{self, NodeChanges};
-use crate::mesh::{signed_area, Mesh};
+use crate::mesh::{signed_area, Mesh, VolumeControl};
 use crate::nodes::{self, Nodes, Vec2, WallSegment};
 use std::time::Instant;
 
@@ -136,6 +136,11 @@ pub struct FluidSolver {
     pub mesh: Mesh,
     /// Node positions when the mesh was built (to decide whether a remesh can be skipped).
     mesh_positions: Vec<Vec2>,
+    /// The volume the remeshes changed so far, less what left the container, m²: the volume
+    /// control of the next remesh makes it up, so that the residuals of single remeshes (up to
+    /// a boundary triangle each, or more where the control finds no triangle to add) do not add
+    /// up over a run (measured on the dam break: −0.7% by T = 8 without it).
+    remesh_volume_drift: f64,
     /// Current time, s.
     pub t: f64,
     /// Accepted steps so far.
@@ -185,7 +190,14 @@ impl FluidSolver {
             viscosity: cfg.viscosity,
             bulk_modulus: cfg.bulk_modulus(),
         };
-        let mesh = Mesh::build(&nodes, cfg.spacing, cfg.remesh.alpha, up(gravity), None);
+        let mesh = Mesh::build(
+            &nodes,
+            cfg.spacing,
+            cfg.remesh.alpha,
+            up(gravity),
+            None,
+            None,
+        );
         let initial = cfg.initial_pressure;
         let mut solver = Self {
             material,
@@ -196,6 +208,7 @@ impl FluidSolver {
                 .map(|w| Vec2::new(w.velocity[0], w.velocity[1]))
                 .collect(),
             mesh_positions: nodes.x.clone(),
+            remesh_volume_drift: 0.0,
             nodes,
             mesh,
             t: 0.0,
@@ -272,9 +285,20 @@ impl FluidSolver {
             + self.coupled_lu.stats
     }
 
-    /// Fluid volume of the current mesh at the current positions, m².
+    /// Fluid volume at the current positions, m²: the mesh's, and what the drops (fluid nodes in
+    /// no element) carry.
     pub fn volume(&self) -> f64 {
+        self.mesh_volume() + self.drop_volume()
+    }
+
+    /// Fluid volume of the current mesh at the current positions, m².
+    pub fn mesh_volume(&self) -> f64 {
         self.mesh.volume(&self.nodes.x)
+    }
+
+    /// Fluid volume carried by the drops (fluid nodes in no element), m².
+    pub fn drop_volume(&self) -> f64 {
+        self.nodes.carried_volume.iter().sum()
     }
 
     /// Kinetic energy of the fluid, ½ Σ m_i |v_i|² with lumped nodal masses, J per m.
@@ -369,17 +393,28 @@ impl FluidSolver {
         unreachable!()
     }
 
-    /// Section 10.1: node management, then Delaunay and the alpha shape.
+    /// Section 10.1: node management, then Delaunay and the alpha shape, with the volume control.
     fn remesh(&mut self) -> NodeChanges {
         let h = self.cfg.spacing;
         let params = self.cfg.remesh;
         let mut changes = NodeChanges::default();
+        // The volume each node stands for: its nodal volume in the old mesh, or what it carries
+        // as a drop.
+        let n = self.nodes.len();
+        let mut stands_for = self.mesh.nodal_volumes(&self.nodes.x, n);
+        for (i, v) in stands_for.iter_mut().enumerate() {
+            if !self.mesh.in_mesh.get(i).copied().unwrap_or(false) {
+                *v = self.nodes.carried_volume[i];
+            }
+        }
         let keep = node_management::removal_mask(
             &self.nodes,
             &self.mesh.on_surface,
             &self.walls,
             h,
             &params,
+            up(self.gravity),
+            &stands_for,
             &mut changes,
         );
         let unchanged = keep.iter().all(|&k| k);
@@ -387,25 +422,65 @@ impl FluidSolver {
             changes.skipped = true;
             return changes;
         }
+        // The volume control keeps the volume of mesh and drops at the new positions, less what
+        // left the container, and prefers the old mesh's triangles (renumbered past the removed
+        // nodes).
+        let before = self.volume() - changes.outflow_volume;
+        let target = before - self.remesh_volume_drift;
+        let previous = previous_elements(&self.mesh.elements, &keep);
         if !unchanged {
             self.nodes.retain(&keep);
+            let mut k = keep.iter();
+            stands_for.retain(|_| *k.next().unwrap());
         }
         let wetted = std::mem::take(&mut self.mesh.wetted);
         let wetting = (params.wetting_distance > 0.0).then_some(crate::mesh::Wetting {
             previously_wetted: &wetted,
             distance: params.wetting_distance * h,
         });
-        self.mesh = Mesh::build(&self.nodes, h, params.alpha, up(self.gravity), wetting);
+        let control = (params.volume_control_radius > 0.0).then_some(VolumeControl {
+            target,
+            tolerance: VOLUME_CONTROL_TOLERANCE * target.abs(),
+            max_radius: params.volume_control_radius * h,
+            previous: &previous,
+            drops: &stands_for,
+        });
+        let build = |nodes: &Nodes| {
+            Mesh::build(
+                nodes,
+                h,
+                params.alpha,
+                up(self.gravity),
+                wetting,
+                control.as_ref(),
+            )
+        };
+        let mut mesh = build(&self.nodes);
         if node_management::insert_in_large_triangles(
             &mut self.nodes,
-            &self.mesh,
+            &mesh,
             h,
             &params,
             &mut changes,
         ) {
-            self.mesh = Mesh::build(&self.nodes, h, params.alpha, up(self.gravity), wetting);
+            let first = mesh.control;
+            mesh = build(&self.nodes);
+            mesh.control.added += first.added;
+            mesh.control.removed += first.removed;
         }
+        // A node that left the mesh carries its volume as a drop; one that re-entered gave its
+        // volume back (the control counted it in the mesh's target).
+        for i in 0..self.nodes.len() {
+            self.nodes.carried_volume[i] = if self.nodes.is_fluid(i) && !mesh.in_mesh[i] {
+                stands_for.get(i).copied().unwrap_or(0.0)
+            } else {
+                0.0
+            };
+        }
+        changes.control = mesh.control;
+        self.mesh = mesh;
         self.mesh_positions.clone_from(&self.nodes.x);
+        self.remesh_volume_drift += self.volume() - before;
         changes
     }
 
@@ -945,6 +1020,34 @@ impl FluidSolver {
 const TANGENT_REFRESH_ITERATION: usize = 3;
 
 /// Unit vector against gravity, if there is gravity.
+/// The volume control leaves a remesh's volume change alone below this fraction of the volume.
+const VOLUME_CONTROL_TOLERANCE: f64 = 1e-5;
+
+/// The elements of a mesh in the numbering after `Nodes::retain(keep)`, without those of removed
+/// nodes; each sorted, and sorted (the form `VolumeControl::previous` takes).
+fn previous_elements(elements: &[[u32; 3]], keep: &[bool]) -> Vec<[u32; 3]> {
+    let mut renumber = Vec::with_capacity(keep.len());
+    let mut next = 0u32;
+    for &k in keep {
+        renumber.push(k.then_some(next));
+        next += u32::from(k);
+    }
+    let mut out: Vec<[u32; 3]> = elements
+        .iter()
+        .filter_map(|t| {
+            let mut s = [
+                renumber[t[0] as usize]?,
+                renumber[t[1] as usize]?,
+                renumber[t[2] as usize]?,
+            ];
+            s.sort_unstable();
+            Some(s)
+        })
+        .collect();
+    out.sort_unstable();
+    out
+}
+
 fn up(gravity: Vec2) -> Option<Vec2> {
     let g = gravity.norm();
     (g > 0.0).then(|| -gravity / g)

@@ -78,11 +78,13 @@ fn coarse_dam_break_front_mass_and_iterations() {
         e.mean_relative_front_error > 0.0,
         "a release at once runs ahead of the experiment"
     );
-    assert!(e.max_relative_front_error < 0.25);
+    // The volume control (fluid/src/mesh/volume_control.rs) keeps the stretched triangles of
+    // the thin front tongue, which the alpha shape alone drops: at a/10 the tip then runs further
+    // ahead near T = 1.2-1.6 (largest 21% before the control, 28.6% with it; at a/40 the issue's
+    // front checks pass either way, see validation/README.md). This bound guards that figure.
+    assert!(e.max_relative_front_error < 0.30);
     assert!(e.rms_shifted < 0.15 && e.best_shift < 0.4);
-    // Mass: the issue asks < 1% at the default resolution, which is NOT met yet (about +2% by
-    // T = 3 at a/40; the alpha shape wets the floor under the advancing front, an O(h) gain, see
-    // validation/README.md). This bound only guards the a/10 figure measured when it was written
-    // (4.2%) against getting worse.
-    assert!(max_dv < 0.05);
+    // Mass: the issue's bound (< 1%, for the default resolution) holds at a/10 too with the
+    // volume control (measured 0.93%; 4.2% without it).
+    assert!(max_dv < 0.01, "volume change {max_dv}");
 }

@@ -39,23 +39,42 @@ pub fn fluid_triangles(
     up: Option<Vec2>,
     wetting: Option<super::Wetting>,
 ) -> Vec<[u32; 3]> {
+    fluid_triangles_and_pool(nodes, triangles, max_radius, max_radius, up, wetting).0
+}
+
+/// [`fluid_triangles`], and the pool of the volume control: the triangles with
+/// `max_radius < R ≤ pool_radius` that would be fluid by every other rule (judged against the
+/// free surface of the fluid triangles).
+pub fn fluid_triangles_and_pool(
+    nodes: &Nodes,
+    triangles: &[[u32; 3]],
+    max_radius: f64,
+    pool_radius: f64,
+    up: Option<Vec2>,
+    wetting: Option<super::Wetting>,
+) -> (Vec<[u32; 3]>, Vec<[u32; 3]>) {
     let x = &nodes.x;
     let min_area = 1e-10 * max_radius * max_radius;
-    let alpha: Vec<[u32; 3]> = triangles
-        .iter()
-        .filter(|t| {
-            let [a, b, c] = t.map(|i| i as usize);
-            if !(nodes.is_fluid(a) || nodes.is_fluid(b) || nodes.is_fluid(c)) {
-                return false;
-            }
-            signed_area(x, t) > min_area && circumradius(x[a], x[b], x[c]) <= max_radius
-        })
-        .copied()
-        .collect();
+    let mut alpha = Vec::new();
+    let mut pool = Vec::new();
+    for t in triangles {
+        let [a, b, c] = t.map(|i| i as usize);
+        if !(nodes.is_fluid(a) || nodes.is_fluid(b) || nodes.is_fluid(c))
+            || signed_area(x, t) <= min_area
+        {
+            continue;
+        }
+        let r = circumradius(x[a], x[b], x[c]);
+        if r <= max_radius {
+            alpha.push(*t);
+        } else if r <= pool_radius {
+            pool.push(*t);
+        }
+    }
     let Some(up) = up else {
         let mut fluid = alpha;
         fill_wall_corners(nodes, triangles, max_radius, &mut fluid);
-        return fluid;
+        return (fluid, pool);
     };
     let mut surface = vec![false; nodes.len()];
     for s in free_surface_edges(nodes, &alpha) {
@@ -63,12 +82,11 @@ pub fn fluid_triangles(
         surface[s.b as usize] = true;
     }
     let tol = 1e-9 * max_radius;
-    let mut fluid: Vec<[u32; 3]> = alpha
-        .into_iter()
-        .filter(|t| wall_contact_is_wetted(nodes, &surface, t, up, tol, wetting))
-        .collect();
+    let wetted = |t: &[u32; 3]| wall_contact_is_wetted(nodes, &surface, t, up, tol, wetting);
+    let mut fluid: Vec<[u32; 3]> = alpha.into_iter().filter(|t| wetted(t)).collect();
+    pool.retain(|t| wetted(t));
     fill_wall_corners(nodes, triangles, max_radius, &mut fluid);
-    fluid
+    (fluid, pool)
 }
 
 /// Adds the all-wall Delaunay triangles that share a non-wall-segment edge with a fluid triangle.
@@ -247,7 +265,7 @@ mod tests {
     #[test]
     fn wall_spike_above_a_free_surface_is_not_fluid() {
         let n = corner_tank();
-        let m = Mesh::build(&n, 1.0, 1.2, UP, None);
+        let m = Mesh::build(&n, 1.0, 1.2, UP, None, None);
         for e in &m.elements {
             let c = e.iter().map(|&i| n.x[i as usize]).sum::<Vec2>() / 3.0;
             assert!(
@@ -264,7 +282,7 @@ mod tests {
         for eps in [1e-9, -1e-9] {
             let mut n = corner_tank();
             n.x[4].y += eps; // floor node (1, 0)
-            let m = Mesh::build(&n, 1.0, 1.2, UP, None);
+            let m = Mesh::build(&n, 1.0, 1.2, UP, None, None);
             assert!(
                 (m.volume(&n.x) - 6.0).abs() < 1e-6,
                 "volume {} with eps {eps}",
@@ -286,7 +304,7 @@ mod tests {
                 previously_wetted: &previously_wetted,
                 distance: 0.5,
             };
-            let m = Mesh::build(&n, 1.0, 1.2, UP, Some(wetting));
+            let m = Mesh::build(&n, 1.0, 1.2, UP, Some(wetting), None);
             assert_eq!(
                 m.wetted.contains(&(1, 2)),
                 wetted,
@@ -302,7 +320,7 @@ mod tests {
         let mut n = Nodes::default();
         wall(&mut n, &[(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)]);
         fluid(&mut n, 0.4, 0.8);
-        let m = Mesh::build(&n, 1.0, 1.2, UP, None);
+        let m = Mesh::build(&n, 1.0, 1.2, UP, None, None);
         assert_eq!(m.elements.len(), 1);
         assert!((m.volume(&n.x) - 0.4).abs() < 1e-12);
     }

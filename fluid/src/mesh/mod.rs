@@ -5,8 +5,10 @@
 pub mod alpha_shape;
 pub mod delaunay;
 pub mod node_management;
+pub mod volume_control;
 
 use crate::nodes::{Nodes, Vec2};
+pub use volume_control::{ControlReport, VolumeControl};
 
 /// An edge of the free surface (Neumann boundary Γ_t): a boundary edge of the fluid elements
 /// that is not a wall edge.
@@ -35,6 +37,8 @@ pub struct Mesh {
     /// Wall segments (pairs of neighbouring wall nodes, sorted) that are edges of fluid elements:
     /// the wetted part of the walls.
     pub wetted: Vec<(u32, u32)>,
+    /// What the volume control changed in the alpha shape (zeros without it).
+    pub control: ControlReport,
 }
 
 /// How a dry wall segment becomes wetted: only when a free-surface fluid node comes within
@@ -49,17 +53,31 @@ pub struct Wetting<'a> {
 
 impl Mesh {
     /// Builds the mesh of the cloud: Delaunay, then the alpha shape (`up` is the unit vector
-    /// against gravity, if any).
+    /// against gravity, if any), then the volume control if given.
     pub fn build(
         nodes: &Nodes,
         h: f64,
         alpha: f64,
         up: Option<Vec2>,
         wetting: Option<Wetting>,
+        control: Option<&VolumeControl>,
     ) -> Mesh {
         let triangles = delaunay::triangulate(&nodes.x);
-        let elements = alpha_shape::fluid_triangles(nodes, &triangles, alpha * h, up, wetting);
-        Mesh::from_elements(nodes, elements)
+        let pool_radius = control.map_or(alpha * h, |c| c.max_radius.max(alpha * h));
+        let (mut elements, pool) = alpha_shape::fluid_triangles_and_pool(
+            nodes,
+            &triangles,
+            alpha * h,
+            pool_radius,
+            up,
+            wetting,
+        );
+        let report = control.map_or_else(ControlReport::default, |c| {
+            volume_control::control_volume(nodes, &pool, &mut elements, c)
+        });
+        let mut mesh = Mesh::from_elements(nodes, elements);
+        mesh.control = report;
+        mesh
     }
 
     /// Completes a mesh from its elements: node membership and free-surface edges.
@@ -90,12 +108,25 @@ impl Mesh {
             in_mesh,
             on_surface,
             wetted,
+            control: ControlReport::default(),
         }
     }
 
     /// Total area of the fluid elements at positions `x` (m² per unit thickness).
     pub fn volume(&self, x: &[Vec2]) -> f64 {
         self.elements.iter().map(|e| signed_area(x, e)).sum()
+    }
+
+    /// Lumped nodal volumes Σ_e V^e/3 at positions `x`, for `n` nodes (0 outside the mesh), m².
+    pub fn nodal_volumes(&self, x: &[Vec2], n: usize) -> Vec<f64> {
+        let mut v = vec![0.0; n];
+        for e in &self.elements {
+            let third = signed_area(x, e) / 3.0;
+            for &i in e {
+                v[i as usize] += third;
+            }
+        }
+        v
     }
 }
 

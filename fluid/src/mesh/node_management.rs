@@ -18,20 +18,31 @@ pub struct NodeChanges {
     /// Fluid nodes removed because they left the region enclosed by the walls' bounding box
     /// (enlarged by 2 h), e.g. splashes thrown over an open wall.
     pub removed_outside: usize,
+    /// Volume carried out of the container by the drops among the `removed_outside` nodes, m².
+    pub outflow_volume: f64,
     /// The remesh was skipped: nothing moved enough and nothing needed managing.
     pub skipped: bool,
+    /// What the volume control changed in the alpha shape.
+    pub control: super::ControlReport,
 }
 
 /// Marks fluid nodes for removal. A pair of fluid nodes closer than `remove_distance·h` loses one
 /// node (the one not on the free surface when there is a choice, so that the domain keeps its
 /// outline); a fluid node closer than `wall_distance·h` to a wall segment is removed. `on_surface`
-/// comes from the previous mesh. Returns the keep mask.
+/// comes from the previous mesh. A fluid node outside the walls' bounding box (enlarged by 2h)
+/// has left the container and is removed, unless it is only above the box (`up` is the unit
+/// vector against gravity): water thrown up over the top of an open tank falls back into it.
+/// `volumes` is the fluid volume each node stands for (its nodal volume, or what a drop carries);
+/// what leaves the container is summed in `changes.outflow_volume`. Returns the keep mask.
+#[allow(clippy::too_many_arguments)]
 pub fn removal_mask(
     nodes: &Nodes,
     on_surface: &[bool],
     walls: &[WallSegment],
     h: f64,
     params: &RemeshParams,
+    up: Option<Vec2>,
+    volumes: &[f64],
     changes: &mut NodeChanges,
 ) -> Vec<bool> {
     let n = nodes.len();
@@ -41,9 +52,19 @@ pub fn removal_mask(
     if let Some((lo, hi)) = wall_box(walls, 2.0 * h) {
         for i in 0..n {
             let x = nodes.x[i];
-            if nodes.is_fluid(i) && (x.x < lo.x || x.y < lo.y || x.x > hi.x || x.y > hi.y) {
+            // How far x lies outside the box, per axis (zero inside).
+            let outside = x - x.sup(&lo).inf(&hi);
+            if !nodes.is_fluid(i) || outside == Vec2::zeros() {
+                continue;
+            }
+            let falls_back = up.is_some_and(|u| {
+                let along = outside.dot(&u);
+                along > 0.0 && (outside - along * u).norm() <= 1e-12 * along
+            });
+            if !falls_back {
                 keep[i] = false;
                 changes.removed_outside += 1;
+                changes.outflow_volume += volumes[i];
             }
         }
     }

@@ -125,7 +125,7 @@ fn evaluate(dir: &Path, n: f64, cfl: f64, a: f64, root: &Path) -> Result<RunResu
 }
 
 fn write_csv(path: &Path, results: &[RunResult]) -> Result<()> {
-    let mut s = String::from("n,cfl,steps,wall_seconds,us_per_step_per_node,remesh_s,assemble_s,solve_s,output_s,newton_mean,front_rms_unshifted,front_rms_shifted,best_shift,front_max_rel_error,front_speed_rel_error,volume_max_rel_change,volume_max_remesh_jump,z_at_T2\n");
+    let mut s = String::from("n,cfl,steps,wall_seconds,us_per_step_per_node,remesh_s,assemble_s,solve_s,output_s,newton_mean,front_rms_unshifted,front_rms_shifted,best_shift,front_max_rel_error,front_speed_rel_error,volume_max_conservation_error,volume_max_remesh_jump,z_at_T2\n");
     for r in results {
         let su = &r.summary;
         let ph = &su["phase_seconds"];
@@ -135,7 +135,7 @@ fn write_csv(path: &Path, results: &[RunResult]) -> Result<()> {
             r.n, r.cfl, su["steps"], f(&su["wall_seconds"]), f(&su["microseconds_per_step_per_node"]),
             f(&ph["remesh"]), f(&ph["assemble"]), f(&ph["solve"]), f(&ph["output"]), f(&su["newton_iterations"]["mean"]),
             r.errors.rms_unshifted, r.errors.rms_shifted, r.errors.best_shift, r.errors.max_relative_front_error,
-            r.errors.front_speed_relative_error, f(&su["fluid_volume"]["max_relative_change"]),
+            r.errors.front_speed_relative_error, f(&su["fluid_volume"]["max_conservation_error"]),
             f(&su["fluid_volume"]["max_remesh_relative_change"]), r.z_at_t2
         ));
     }
@@ -175,9 +175,9 @@ fn plot(out: &Path, results: &[RunResult]) -> Result<()> {
         &out.join("work_precision_volume.png"),
         "Dam break: wall time vs volume error",
         "wall time (s)",
-        "max |V - V0| / V0",
+        "max |V + outflow - V0| / V0",
         &curves(&|r| {
-            r.summary["fluid_volume"]["max_relative_change"]
+            r.summary["fluid_volume"]["max_conservation_error"]
                 .as_f64()
                 .unwrap_or(f64::NAN)
         }),

@@ -1,0 +1,291 @@
+//! Volume control of the remesh. The alpha shape decides which Delaunay triangles are fluid by a
+//! sharp threshold on the circumradius, so triangles near the threshold at the free surface flip
+//! in and out from one remesh to the next, and each flip creates or destroys fluid volume: a jet
+//! that stretches past α h loses its triangles, a fold of the surface or a falling drop that
+//! comes within α h of the bulk gains the gap between them, the tip of a surge gains the wedge
+//! under its nose. Measured on the dam break at h = a/40 with the alpha shape alone: +2.9% by
+//! T = 4, then −5% by T = 8 as the jet breaks up, single remeshes up to 0.23%
+//! (validation/README.md).
+//!
+//! Which of those near-threshold triangles are fluid is a numerical choice, not physics, so the
+//! remesh makes it such that the volume is kept. After the alpha shape, if the fluid volume differs
+//! from the target by more than a tolerance:
+//! - a loss is made up by adding Delaunay triangles across the free surface with a circumradius
+//!   up to `max_radius` (above α h), those of the previous mesh first, then the smallest;
+//! - a gain is given back by removing fluid triangles on the free surface, those new in this mesh
+//!   first, then the largest; a removal never leaves a fluid node without an element.
+//!
+//! Only triangles of three fluid nodes are added or removed: where the fluid touches a wall
+//! stays the alpha shape's decision with its wall rules. A triangle is taken only if it brings the
+//! volume closer to the target, so what is left is below the area of one boundary triangle (the
+//! caller carries it over to the next remesh's target).
+//!
+//! The target is the volume of the fluid before the remesh: the old mesh at the new positions
+//! plus what the drops carry. A fluid node in no element (a drop, flying ballistically) carries
+//! its nodal volume from the last mesh it was in, and gives it back when it re-enters the mesh, so
+//! a jet that breaks up into drops, and drops that rain back, conserve volume.
+
+use super::{circumradius, signed_area};
+use crate::nodes::Nodes;
+
+/// The target and limits of the volume control.
+#[derive(Debug, Clone, Copy)]
+pub struct VolumeControl<'a> {
+    /// The volume the remesh keeps, of the mesh and the drops together, m² per unit thickness.
+    pub target: f64,
+    /// A difference at most this large is left alone, m².
+    pub tolerance: f64,
+    /// The largest circumradius of a triangle added, m.
+    pub max_radius: f64,
+    /// The elements of the previous mesh in the current node numbering, each sorted, and sorted.
+    pub previous: &'a [[u32; 3]],
+    /// Per node, the volume it carries if it is in no element of the mesh built (a drop): its
+    /// nodal volume in the previous mesh, or what it already carried; nodes past the end carry 0.
+    /// The mesh's own target is `target` less what the drops carry.
+    pub drops: &'a [f64],
+}
+
+impl VolumeControl<'_> {
+    /// The volume the elements `fluid` must have: the target less the drops' volume.
+    fn mesh_target(&self, nodes: &Nodes, fluid: &[[u32; 3]]) -> f64 {
+        let mut in_mesh = vec![false; nodes.len()];
+        for t in fluid {
+            for &n in t {
+                in_mesh[n as usize] = true;
+            }
+        }
+        let drops: f64 = (0..nodes.len())
+            .filter(|&i| nodes.is_fluid(i) && !in_mesh[i])
+            .map(|i| self.drops.get(i).copied().unwrap_or(0.0))
+            .sum();
+        self.target - drops
+    }
+}
+
+/// What the volume control did in one mesh build.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ControlReport {
+    /// Fluid volume of the alpha shape before the control, m².
+    pub alpha_shape_volume: f64,
+    /// Triangles added.
+    pub added: usize,
+    /// Triangles removed.
+    pub removed: usize,
+}
+
+/// Passes over the boundary; each pass sees the boundary the previous one left.
+const MAX_PASSES: usize = 8;
+
+fn sorted(t: &[u32; 3]) -> [u32; 3] {
+    let mut s = *t;
+    s.sort_unstable();
+    s
+}
+
+fn key(a: u32, b: u32) -> (u32, u32) {
+    (a.min(b), a.max(b))
+}
+
+/// Boundary edges of `fluid` that are not wall segments, sorted: the free surface.
+fn surface_edges(nodes: &Nodes, fluid: &[[u32; 3]]) -> Vec<(u32, u32)> {
+    let mut edges: Vec<(u32, u32)> = fluid
+        .iter()
+        .flat_map(|t| [key(t[0], t[1]), key(t[1], t[2]), key(t[2], t[0])])
+        .collect();
+    edges.sort_unstable();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < edges.len() {
+        let mut j = i + 1;
+        while j < edges.len() && edges[j] == edges[i] {
+            j += 1;
+        }
+        let (a, b) = edges[i];
+        if j == i + 1 && !nodes.is_wall_edge(a, b) {
+            out.push(edges[i]);
+        }
+        i = j;
+    }
+    out
+}
+
+fn edges_of(t: &[u32; 3]) -> [(u32, u32); 3] {
+    [key(t[0], t[1]), key(t[1], t[2]), key(t[2], t[0])]
+}
+
+/// Adjusts `fluid` (counter-clockwise triangles, sorted) towards `control.target` with the
+/// triangles of `pool` (counter-clockwise Delaunay triangles that passed every rule of the alpha
+/// shape except the circumradius), as the module documentation says.
+pub fn control_volume(
+    nodes: &Nodes,
+    pool: &[[u32; 3]],
+    fluid: &mut Vec<[u32; 3]>,
+    control: &VolumeControl,
+) -> ControlReport {
+    let x = &nodes.x;
+    let mut volume: f64 = fluid.iter().map(|t| signed_area(x, t)).sum();
+    let mut report = ControlReport {
+        alpha_shape_volume: volume,
+        ..Default::default()
+    };
+    let was_fluid = |t: &[u32; 3]| control.previous.binary_search(&sorted(t)).is_ok();
+    let all_fluid = |t: &[u32; 3]| t.iter().all(|&n| nodes.is_fluid(n as usize));
+    for _ in 0..MAX_PASSES {
+        let excess = volume - control.mesh_target(nodes, fluid);
+        if excess.abs() <= control.tolerance {
+            break;
+        }
+        let surface = surface_edges(nodes, fluid);
+        let on_surface = |e: (u32, u32)| surface.binary_search(&e).is_ok();
+        let before = (report.added, report.removed);
+        if excess < 0.0 {
+            // Candidates: pool triangles across a free-surface edge, old ones first, then by R.
+            let mut in_fluid: Vec<[u32; 3]> = fluid.iter().map(sorted).collect();
+            in_fluid.sort_unstable();
+            let mut candidates: Vec<(bool, f64, [u32; 3])> = pool
+                .iter()
+                .filter(|t| {
+                    let r = circumradius(x[t[0] as usize], x[t[1] as usize], x[t[2] as usize]);
+                    r <= control.max_radius
+                        && edges_of(t).iter().any(|&e| on_surface(e))
+                        && in_fluid.binary_search(&sorted(t)).is_err()
+                        && all_fluid(t)
+                })
+                .map(|t| {
+                    let r = circumradius(x[t[0] as usize], x[t[1] as usize], x[t[2] as usize]);
+                    (!was_fluid(t), r, *t)
+                })
+                .collect();
+            candidates.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
+            let mut missing = -excess;
+            for (_, _, t) in candidates {
+                if missing <= control.tolerance {
+                    break;
+                }
+                let area = signed_area(x, &t);
+                if area < 2.0 * missing {
+                    fluid.push(t);
+                    missing -= area;
+                    volume += area;
+                    report.added += 1;
+                }
+            }
+        } else {
+            // Candidates: fluid triangles with a free-surface edge, new ones first, then by −R.
+            let mut elements_of = vec![0u32; nodes.len()];
+            for t in fluid.iter() {
+                for &n in t {
+                    elements_of[n as usize] += 1;
+                }
+            }
+            let mut candidates: Vec<(bool, f64, usize)> = fluid
+                .iter()
+                .enumerate()
+                .filter(|(_, t)| all_fluid(t) && edges_of(t).iter().any(|&e| on_surface(e)))
+                .map(|(i, t)| {
+                    let r = circumradius(x[t[0] as usize], x[t[1] as usize], x[t[2] as usize]);
+                    (was_fluid(t), -r, i)
+                })
+                .collect();
+            candidates.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
+            let mut extra = excess;
+            let mut removed = vec![false; fluid.len()];
+            for (_, _, i) in candidates {
+                if extra <= control.tolerance {
+                    break;
+                }
+                let t = fluid[i];
+                let area = signed_area(x, &t);
+                let isolates = t
+                    .iter()
+                    .any(|&n| nodes.is_fluid(n as usize) && elements_of[n as usize] == 1);
+                if area < 2.0 * extra && !isolates {
+                    removed[i] = true;
+                    for &n in &t {
+                        elements_of[n as usize] -= 1;
+                    }
+                    extra -= area;
+                    volume -= area;
+                    report.removed += 1;
+                }
+            }
+            let mut k = 0;
+            fluid.retain(|_| {
+                k += 1;
+                !removed[k - 1]
+            });
+        }
+        if (report.added, report.removed) == before {
+            break;
+        }
+    }
+    if report.added + report.removed > 0 {
+        fluid.sort_unstable();
+    }
+    report
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Mesh;
+    use crate::nodes::{NodeKind, Vec2};
+
+    /// A (0, 0) and B (2.2, 0) with C (1.1, 1.9) above (ABC nearly equilateral, R = 1.27) and
+    /// D (1.1, −0.9) below (ABD: R = 1.12); Delaunay has both. With h = 1 and α = 1.2 the alpha
+    /// shape keeps ABD only.
+    fn cloud() -> Nodes {
+        let mut n = Nodes::default();
+        for (x, y) in [(0.0, 0.0), (2.2, 0.0), (1.1, 1.9), (1.1, -0.9)] {
+            n.push(Vec2::new(x, y), Vec2::zeros(), 0.0, NodeKind::Fluid);
+        }
+        n
+    }
+
+    const ABC: f64 = 0.5 * 2.2 * 1.9;
+    const ABD: f64 = 0.5 * 2.2 * 0.9;
+
+    fn control(target: f64, previous: &[[u32; 3]]) -> VolumeControl<'_> {
+        VolumeControl {
+            target,
+            tolerance: 1e-12,
+            max_radius: 1.5,
+            previous,
+            drops: &[],
+        }
+    }
+
+    #[test]
+    fn a_lost_triangle_is_added_back_up_to_the_largest_radius() {
+        let n = cloud();
+        let alone = Mesh::build(&n, 1.0, 1.2, None, None, None);
+        assert!((alone.volume(&n.x) - ABD).abs() < 1e-12);
+        // The old mesh had both triangles: the control keeps the volume by adding ABC back.
+        let previous = [[0, 1, 2], [0, 1, 3]];
+        let kept = Mesh::build(
+            &n,
+            1.0,
+            1.2,
+            None,
+            None,
+            Some(&control(ABC + ABD, &previous)),
+        );
+        assert!((kept.volume(&n.x) - (ABC + ABD)).abs() < 1e-12);
+        assert_eq!(kept.control.added, 1);
+        // A triangle beyond `max_radius` is never added.
+        let mut tight = control(ABC + ABD, &previous);
+        tight.max_radius = 1.25;
+        let m = Mesh::build(&n, 1.0, 1.2, None, None, Some(&tight));
+        assert!((m.volume(&n.x) - ABD).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_triangle_is_removed_only_if_no_node_is_left_without_an_element() {
+        // α = 1.4 keeps both triangles; a target of ABD alone would remove ABC, but C would be
+        // left in no element, so it stays.
+        let n = cloud();
+        let m = Mesh::build(&n, 1.0, 1.4, None, None, Some(&control(ABD, &[])));
+        assert_eq!(m.elements.len(), 2);
+        assert_eq!(m.control.removed, 0);
+    }
+}
