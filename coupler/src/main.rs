@@ -495,7 +495,7 @@ fn print_summary(out: &Path, wall: f64) {
 fn print_fluid_line(s: &serde_json::Value, wall: f64) {
     let vol = &s["fluid_volume"];
     println!(
-        "{}: {} steps to t = {:.4} s in {:.1} s; Newton iterations mean {:.2}, max {}; volume change {:+.3}%, {:.3}% of it out of the container (conservation error max {:.3}%, {:.3}% up to t = {} s; largest remesh jump {:.3}%)",
+        "{}: {} steps to t = {:.4} s in {:.1} s; Newton iterations mean {:.2}, max {}; volume change {:+.3}%, {:.3}% of it out of the container (largest |V + outflow - V0| / V0 {:.3}%, {:.3}% up to t = {} s; largest remesh jump {:.3}%)",
         s["scene"].as_str().unwrap_or("?"),
         s["steps"],
         s["t_end"].as_f64().unwrap_or(0.0),
