@@ -1019,7 +1019,6 @@ impl FluidSolver {
 /// since the matrix was built refactors it.
 const TANGENT_REFRESH_ITERATION: usize = 3;
 
-/// Unit vector against gravity, if there is gravity.
 /// The volume control leaves a remesh's volume change alone below this fraction of the volume.
 const VOLUME_CONTROL_TOLERANCE: f64 = 1e-5;
 
@@ -1048,6 +1047,7 @@ fn previous_elements(elements: &[[u32; 3]], keep: &[bool]) -> Vec<[u32; 3]> {
     out
 }
 
+/// Unit vector against gravity, if there is gravity.
 fn up(gravity: Vec2) -> Option<Vec2> {
     let g = gravity.norm();
     (g > 0.0).then(|| -gravity / g)

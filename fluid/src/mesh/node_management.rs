@@ -191,3 +191,57 @@ impl PointHash {
         best.map(|(_, i)| i)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nodes::NodeKind;
+
+    #[test]
+    fn water_above_an_open_tank_is_kept_and_water_beside_it_is_outflow() {
+        // An open tank 4 wide and 3 high (h = 1): its box enlarged by 2h is [-2, 6] x [-2, 5].
+        let corners = [(0.0, 3.0), (0.0, 0.0), (4.0, 0.0), (4.0, 3.0)];
+        let walls: Vec<WallSegment> = corners
+            .windows(2)
+            .map(|w| WallSegment {
+                a: Vec2::new(w[0].0, w[0].1),
+                b: Vec2::new(w[1].0, w[1].1),
+                wall: 0,
+            })
+            .collect();
+        let mut nodes = Nodes::default();
+        for (x, y) in [(2.0, 1.0), (2.0, 9.0), (7.0, 1.0), (7.0, 9.0), (2.0, -3.0)] {
+            nodes.push(Vec2::new(x, y), Vec2::zeros(), 0.0, NodeKind::Fluid);
+        }
+        let volumes = [0.0, 0.25, 0.5, 0.125, 0.0625];
+        let mut changes = NodeChanges::default();
+        let up = Some(Vec2::new(0.0, 1.0));
+        let keep = removal_mask(
+            &nodes,
+            &[],
+            &walls,
+            1.0,
+            &RemeshParams::default(),
+            up,
+            &volumes,
+            &mut changes,
+        );
+        // Inside and straight above are kept; beside, above-and-beside and below are removed.
+        assert_eq!(keep, [true, true, false, false, false]);
+        assert_eq!(changes.removed_outside, 3);
+        assert_eq!(changes.outflow_volume, 0.5 + 0.125 + 0.0625);
+        // Without gravity every node outside the box goes.
+        let mut changes = NodeChanges::default();
+        let keep = removal_mask(
+            &nodes,
+            &[],
+            &walls,
+            1.0,
+            &RemeshParams::default(),
+            None,
+            &volumes,
+            &mut changes,
+        );
+        assert_eq!(keep, [true, false, false, false, false]);
+    }
+}

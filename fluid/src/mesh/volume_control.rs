@@ -113,7 +113,7 @@ fn edges_of(t: &[u32; 3]) -> [(u32, u32); 3] {
     [key(t[0], t[1]), key(t[1], t[2]), key(t[2], t[0])]
 }
 
-/// Adjusts `fluid` (counter-clockwise triangles, sorted) towards `control.target` with the
+/// Adjusts `fluid` (counter-clockwise triangles) towards `control.target` with the
 /// triangles of `pool` (counter-clockwise Delaunay triangles that passed every rule of the alpha
 /// shape except the circumradius), as the module documentation says.
 pub fn control_volume(
