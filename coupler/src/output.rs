@@ -266,8 +266,9 @@ pub struct IterationStats {
 }
 
 /// Volume statistics (m² per unit thickness in 2D). The fluid volume V is that of the mesh plus
-/// what the drops (fluid nodes in no element) carry; the outflow is the volume of drops that left
-/// the container (e.g. thrown over an open wall), so V + outflow is what the method conserves.
+/// what the drops (fluid nodes in no element) carry; the outflow is the volume of the nodes that
+/// left the container (e.g. thrown over an open wall; mostly drops), so V + outflow is what the
+/// method conserves.
 #[derive(Debug, Clone, Copy, Default, Serialize)]
 pub struct VolumeStats {
     /// At t = 0.

@@ -463,10 +463,8 @@ impl FluidSolver {
             &params,
             &mut changes,
         ) {
-            let first = mesh.control;
+            // The counts are those of the mesh kept (the first one only placed the new nodes).
             mesh = build(&self.nodes);
-            mesh.control.added += first.added;
-            mesh.control.removed += first.removed;
         }
         // A node that left the mesh carries its volume as a drop; one that re-entered gave its
         // volume back (the control counted it in the mesh's target).

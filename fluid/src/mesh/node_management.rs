@@ -16,9 +16,11 @@ pub struct NodeChanges {
     /// Nodes inserted in large triangles.
     pub inserted: usize,
     /// Fluid nodes removed because they left the region enclosed by the walls' bounding box
-    /// (enlarged by 2 h), e.g. splashes thrown over an open wall.
+    /// (enlarged by 2 h) other than upwards, e.g. splashes thrown over an open wall that fall
+    /// beside it (see [`removal_mask`]).
     pub removed_outside: usize,
-    /// Volume carried out of the container by the drops among the `removed_outside` nodes, m².
+    /// Volume the `removed_outside` nodes stood for (what a drop carried, or a node's nodal
+    /// volume in the old mesh), m²: the outflow.
     pub outflow_volume: f64,
     /// The remesh was skipped: nothing moved enough and nothing needed managing.
     pub skipped: bool,
@@ -30,8 +32,9 @@ pub struct NodeChanges {
 /// node (the one not on the free surface when there is a choice, so that the domain keeps its
 /// outline); a fluid node closer than `wall_distance·h` to a wall segment is removed. `on_surface`
 /// comes from the previous mesh. A fluid node outside the walls' bounding box (enlarged by 2h)
-/// has left the container and is removed, unless it is only above the box (`up` is the unit
-/// vector against gravity): water thrown up over the top of an open tank falls back into it.
+/// has left the container and is removed, unless it is above the box and falling along gravity
+/// from where it is would bring it back into the box (`up` is the unit vector against gravity):
+/// water thrown up over the top of an open tank falls back into it.
 /// `volumes` is the fluid volume each node stands for (its nodal volume, or what a drop carries);
 /// what leaves the container is summed in `changes.outflow_volume`. Returns the keep mask.
 #[allow(clippy::too_many_arguments)]
@@ -57,10 +60,8 @@ pub fn removal_mask(
             if !nodes.is_fluid(i) || outside == Vec2::zeros() {
                 continue;
             }
-            let falls_back = up.is_some_and(|u| {
-                let along = outside.dot(&u);
-                along > 0.0 && (outside - along * u).norm() <= 1e-12 * along
-            });
+            // Above the box: falling along gravity from x, the node enters the box again.
+            let falls_back = up.is_some_and(|u| outside.dot(&u) > 0.0 && falls_into(x, -u, lo, hi));
             if !falls_back {
                 keep[i] = false;
                 changes.removed_outside += 1;
@@ -107,6 +108,23 @@ pub fn removal_mask(
     }
     keep
 }
+/// Does the ray x + s·d, s ≥ 0, meet the box [lo, hi]? (Slab test.)
+fn falls_into(x: Vec2, d: Vec2, lo: Vec2, hi: Vec2) -> bool {
+    let (mut s_in, mut s_out) = (0.0_f64, f64::INFINITY);
+    for k in 0..2 {
+        if d[k] == 0.0 {
+            if x[k] < lo[k] || x[k] > hi[k] {
+                return false;
+            }
+        } else {
+            let (a, b) = ((lo[k] - x[k]) / d[k], (hi[k] - x[k]) / d[k]);
+            s_in = s_in.max(a.min(b));
+            s_out = s_out.min(a.max(b));
+        }
+    }
+    s_in <= s_out
+}
+
 /// The bounding box of the walls enlarged by `margin`, if there are walls.
 fn wall_box(walls: &[WallSegment], margin: f64) -> Option<(Vec2, Vec2)> {
     let first = walls.first()?;
@@ -230,6 +248,20 @@ mod tests {
         assert_eq!(keep, [true, true, false, false, false]);
         assert_eq!(changes.removed_outside, 3);
         assert_eq!(changes.outflow_volume, 0.5 + 0.125 + 0.0625);
+        // Gravity tilted by 5°: the node above the tank still falls back into the box.
+        let (sin, cos) = 5f64.to_radians().sin_cos();
+        let mut changes = NodeChanges::default();
+        let keep = removal_mask(
+            &nodes,
+            &[],
+            &walls,
+            1.0,
+            &RemeshParams::default(),
+            Some(Vec2::new(sin, cos)),
+            &volumes,
+            &mut changes,
+        );
+        assert_eq!(keep, [true, true, false, false, false]);
         // Without gravity every node outside the box goes.
         let mut changes = NodeChanges::default();
         let keep = removal_mask(

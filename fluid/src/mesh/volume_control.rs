@@ -16,14 +16,22 @@
 //!   first, then the largest; a removal never leaves a fluid node without an element.
 //!
 //! Only triangles of three fluid nodes are added or removed: where the fluid touches a wall
-//! stays the alpha shape's decision with its wall rules. A triangle is taken only if it brings the
-//! volume closer to the target, so what is left is below the area of one boundary triangle (the
-//! caller carries it over to the next remesh's target).
+//! stays the alpha shape's decision with its wall rules. A triangle is taken only if its area
+//! brings the mesh closer to its target, so what is left is usually below the area of one boundary
+//! triangle. A triangle that takes in a drop (re-attaches it to the bulk) also raises the target
+//! by the drop's volume, which the next pass makes up; counting the drop's volume against the
+//! triangle instead (measured) kept drops from re-attaching, left the plunging wave of the dam
+//! break short of triangles, and gave single remeshes of 0.22%. What is left is more than a
+//! triangle where none qualifies (none within `max_radius`, or every removal would leave a node
+//! in no element); the caller carries it over to the next remesh's target.
 //!
-//! The target is the volume of the fluid before the remesh: the old mesh at the new positions
-//! plus what the drops carry. A fluid node in no element (a drop, flying ballistically) carries
-//! its nodal volume from the last mesh it was in, and gives it back when it re-enters the mesh, so
-//! a jet that breaks up into drops, and drops that rain back, conserve volume.
+//! The caller's target (`FluidSolver::remesh`) is the volume of the fluid before the remesh (the
+//! old mesh at the new positions plus what the drops carry), less what left the container in
+//! this remesh, less what earlier remeshes left over. A fluid node in no element (a drop, flying
+//! ballistically) carries its nodal volume from the last mesh it was in, and gives it back when
+//! it re-enters the mesh, so a jet that breaks up into drops, and drops that rain back, conserve
+//! volume. A drop removed for coming too close to another node or to a wall gives its volume to
+//! the mesh as a whole (the control makes it up where it can), not to the node it met.
 
 use super::{circumradius, signed_area};
 use crate::nodes::Nodes;
@@ -157,6 +165,8 @@ pub fn control_volume(
                 })
                 .collect();
             candidates.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
+            // A triangle that takes in a drop counts by its area here; the drop's volume goes
+            // back to the mesh's target, which the next pass sees.
             let mut missing = -excess;
             for (_, _, t) in candidates {
                 if missing <= control.tolerance {
