@@ -76,6 +76,14 @@ fn bad_scenes_give_one_clear_error_naming_the_field_and_write_nothing() {
             ),
             "walls",
         ),
+        (
+            "volume control radius below alpha",
+            TANK.replace(
+                "viscosity = 1.0e-3",
+                "viscosity = 1.0e-3\nremesh = { volume_control_radius = 1.1 }",
+            ),
+            "fluid.remesh.volume_control_radius",
+        ),
         ("missing file", String::new(), "cannot read scene file"),
     ];
     for (what, text, field) in cases {

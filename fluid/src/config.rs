@@ -289,7 +289,7 @@ impl FluidConfig {
         )?;
         if m.volume_control_radius > 0.0 && m.volume_control_radius <= m.alpha {
             return bad(
-                "fluid.remesh.volume_control_radius",
+                "remesh.volume_control_radius",
                 format!(
                     "must be above remesh.alpha = {} (it adds triangles the alpha shape left out), or 0 to turn the volume control off",
                     m.alpha

@@ -4,7 +4,7 @@ use particles::{Dem, Plane, Space3};
 
 mod common;
 
-use common::config;
+use common::{config, GLASS};
 
 /// A plane moving at v_w hits a disc at rest (no gravity): the disc leaves at (1 + e) v_w, the
 /// result of an impact on a body of infinite mass.
@@ -52,14 +52,7 @@ fn rolling_resistance_decelerates_a_rolling_sphere_at_the_predicted_rate() {
         r#"
 contact = {{ model = "hertz" }}
 dt = 1e-6
-[[materials]]
-name = "glass"
-density = 2500.0
-youngs_modulus = 5e6
-poisson_ratio = 0.3
-restitution = 0.5
-friction = 0.5
-rolling_friction = {mu_r}
+{GLASS}rolling_friction = {mu_r}
 [[single]]
 position = [0.0, 0.0, {r}]
 radius = {r}

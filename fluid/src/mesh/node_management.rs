@@ -232,48 +232,31 @@ mod tests {
             nodes.push(Vec2::new(x, y), Vec2::zeros(), 0.0, NodeKind::Fluid);
         }
         let volumes = [0.0, 0.25, 0.5, 0.125, 0.0625];
-        let mut changes = NodeChanges::default();
-        let up = Some(Vec2::new(0.0, 1.0));
-        let keep = removal_mask(
-            &nodes,
-            &[],
-            &walls,
-            1.0,
-            &RemeshParams::default(),
-            up,
-            &volumes,
-            &mut changes,
-        );
+        let remove = |up: Option<Vec2>| {
+            let mut changes = NodeChanges::default();
+            let keep = removal_mask(
+                &nodes,
+                &[],
+                &walls,
+                1.0,
+                &RemeshParams::default(),
+                up,
+                &volumes,
+                &mut changes,
+            );
+            (keep, changes)
+        };
         // Inside and straight above are kept; beside, above-and-beside and below are removed.
+        let (keep, changes) = remove(Some(Vec2::new(0.0, 1.0)));
         assert_eq!(keep, [true, true, false, false, false]);
         assert_eq!(changes.removed_outside, 3);
         assert_eq!(changes.outflow_volume, 0.5 + 0.125 + 0.0625);
         // Gravity tilted by 5°: the node above the tank still falls back into the box.
         let (sin, cos) = 5f64.to_radians().sin_cos();
-        let mut changes = NodeChanges::default();
-        let keep = removal_mask(
-            &nodes,
-            &[],
-            &walls,
-            1.0,
-            &RemeshParams::default(),
-            Some(Vec2::new(sin, cos)),
-            &volumes,
-            &mut changes,
-        );
+        let (keep, _) = remove(Some(Vec2::new(sin, cos)));
         assert_eq!(keep, [true, true, false, false, false]);
         // Without gravity every node outside the box goes.
-        let mut changes = NodeChanges::default();
-        let keep = removal_mask(
-            &nodes,
-            &[],
-            &walls,
-            1.0,
-            &RemeshParams::default(),
-            None,
-            &volumes,
-            &mut changes,
-        );
+        let (keep, _) = remove(None);
         assert_eq!(keep, [true, false, false, false, false]);
     }
 }

@@ -33,6 +33,7 @@
 //! volume. A drop removed for coming too close to another node or to a wall gives its volume to
 //! the mesh as a whole (the control makes it up where it can), not to the node it met.
 
+use super::alpha_shape::free_surface_edges;
 use super::{circumradius, signed_area};
 use crate::nodes::Nodes;
 
@@ -94,27 +95,13 @@ fn key(a: u32, b: u32) -> (u32, u32) {
     (a.min(b), a.max(b))
 }
 
-/// Boundary edges of `fluid` that are not wall segments, sorted: the free surface.
+/// The free-surface edges of `fluid` as sorted node pairs, sorted.
 fn surface_edges(nodes: &Nodes, fluid: &[[u32; 3]]) -> Vec<(u32, u32)> {
-    let mut edges: Vec<(u32, u32)> = fluid
+    // `free_surface_edges` yields them in the order of their sorted node pairs.
+    free_surface_edges(nodes, fluid)
         .iter()
-        .flat_map(|t| [key(t[0], t[1]), key(t[1], t[2]), key(t[2], t[0])])
-        .collect();
-    edges.sort_unstable();
-    let mut out = Vec::new();
-    let mut i = 0;
-    while i < edges.len() {
-        let mut j = i + 1;
-        while j < edges.len() && edges[j] == edges[i] {
-            j += 1;
-        }
-        let (a, b) = edges[i];
-        if j == i + 1 && !nodes.is_wall_edge(a, b) {
-            out.push(edges[i]);
-        }
-        i = j;
-    }
-    out
+        .map(|e| key(e.a, e.b))
+        .collect()
 }
 
 fn edges_of(t: &[u32; 3]) -> [(u32, u32); 3] {
@@ -138,6 +125,7 @@ pub fn control_volume(
     };
     let was_fluid = |t: &[u32; 3]| control.previous.binary_search(&sorted(t)).is_ok();
     let all_fluid = |t: &[u32; 3]| t.iter().all(|&n| nodes.is_fluid(n as usize));
+    let radius = |t: &[u32; 3]| circumradius(x[t[0] as usize], x[t[1] as usize], x[t[2] as usize]);
     for _ in 0..MAX_PASSES {
         let excess = volume - control.mesh_target(nodes, fluid);
         if excess.abs() <= control.tolerance {
@@ -153,15 +141,13 @@ pub fn control_volume(
             let mut candidates: Vec<(bool, f64, [u32; 3])> = pool
                 .iter()
                 .filter(|t| {
-                    let r = circumradius(x[t[0] as usize], x[t[1] as usize], x[t[2] as usize]);
-                    r <= control.max_radius
+                    all_fluid(t)
                         && edges_of(t).iter().any(|&e| on_surface(e))
                         && in_fluid.binary_search(&sorted(t)).is_err()
-                        && all_fluid(t)
                 })
-                .map(|t| {
-                    let r = circumradius(x[t[0] as usize], x[t[1] as usize], x[t[2] as usize]);
-                    (!was_fluid(t), r, *t)
+                .filter_map(|t| {
+                    let r = radius(t);
+                    (r <= control.max_radius).then_some((!was_fluid(t), r, *t))
                 })
                 .collect();
             candidates.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
@@ -192,10 +178,7 @@ pub fn control_volume(
                 .iter()
                 .enumerate()
                 .filter(|(_, t)| all_fluid(t) && edges_of(t).iter().any(|&e| on_surface(e)))
-                .map(|(i, t)| {
-                    let r = circumradius(x[t[0] as usize], x[t[1] as usize], x[t[2] as usize]);
-                    (was_fluid(t), -r, i)
-                })
+                .map(|(i, t)| (was_fluid(t), -radius(t), i))
                 .collect();
             candidates.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
             let mut extra = excess;
