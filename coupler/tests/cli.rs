@@ -84,6 +84,14 @@ fn bad_scenes_give_one_clear_error_naming_the_field_and_write_nothing() {
             ),
             "fluid.remesh.volume_control_radius",
         ),
+        (
+            "volume-neutral surface with the staggered scheme",
+            TANK.replace(
+                "viscosity = 1.0e-3",
+                "viscosity = 1.0e-3\nsolver = { scheme = \"staggered\" }",
+            ),
+            "fluid.solver.volume_neutral_surface",
+        ),
         ("missing file", String::new(), "cannot read scene file"),
     ];
     for (what, text, field) in cases {

@@ -108,6 +108,15 @@ pub struct SolverParams {
     /// Include the free-surface terms ρ Dv_n/Dt and 2μ ∂v_n/∂n of f_p (Box 1), evaluated from the
     /// previous iterate (Remark 3).
     pub free_surface_terms: bool,
+    /// Take the net volume flux out of the FIC free-surface term: M_b (Box 1) acts on p − p̄,
+    /// with p̄ the M_b-weighted mean pressure of the free surface, so that the term moves volume
+    /// along the surface but creates or destroys none. Summed over all nodes, the mass balance of
+    /// Box 1 changes the fluid volume by Δt ∮ (2τ/h_n) p dΓ per step, a first-order leak in Δt
+    /// (τ ≈ Δt/2ρ) on any surface whose pressure is not exactly zero; with this option the solves
+    /// change the volume only through compressibility and n_f. `false` is Box 1 as printed.
+    /// Monolithic scheme only (p̄ is implicit: a rank-one term solved with the step's
+    /// factorization).
+    pub volume_neutral_surface: bool,
 }
 
 impl Default for SolverParams {
@@ -123,6 +132,7 @@ impl Default for SolverParams {
             scheme: Scheme::Monolithic,
             mass_balance: MassBalance::MidStep,
             free_surface_terms: false,
+            volume_neutral_surface: true,
         }
     }
 }
@@ -266,6 +276,12 @@ impl FluidConfig {
         in_unit("fluid.solver.theta", s.theta)?;
         if s.max_iterations == 0 {
             return bad("solver.max_iterations", "must be at least 1".into());
+        }
+        if s.volume_neutral_surface && s.scheme == Scheme::Staggered {
+            return bad(
+                "solver.volume_neutral_surface",
+                "needs scheme = \"monolithic\" (the staggered pressure solve alone cannot fix the surface's mean pressure); set it to false with the staggered scheme".into(),
+            );
         }
         let m = &self.remesh;
         positive("fluid.remesh.alpha", m.alpha)?;

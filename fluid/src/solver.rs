@@ -18,7 +18,7 @@
 //! Nodes in no fluid element (drops, splashes) fly ballistically under gravity and rejoin the
 //! fluid when the alpha shape meshes them again.
 //!
-//! ## Two departures from the paper's literal text (both selectable, both measured)
+//! ## Three departures from the paper's literal text (all selectable, all measured)
 //!
 //! *Monolithic iteration (default `scheme = "monolithic"`).* The paper's Step 1 solves
 //! H_v Δv = −r̄_m with the bulk tangent K_v standing in for the pressure response, then Step 3
@@ -41,6 +41,22 @@
 //! ½(ⁿv + ⁿ⁺¹v) on the mid-step configuration makes the area change exactly what the mass balance
 //! prescribes (the area is quadratic in the positions, so the midpoint rule is exact): the loss in
 //! the solves dropped to 0.06% by T = 1 and 0.18% by T = 2.8.
+//!
+//! *Volume-neutral free-surface term (default `volume_neutral_surface = true`).* Summed over all
+//! nodes (q = 1) the FIC mass balance of Box 1 changes the fluid volume only through its
+//! free-surface term: ΔV = Δt ∮_Γt (2τ/h_n) p dΓ besides compressibility and n_f (the Laplacian
+//! rows sum to zero, and so does the body-force term). With τ ≈ Δt/2ρ that is a leak of first
+//! order in Δt wherever the computed surface pressure is not zero, and on a moving surface it is
+//! not (of the order of ρ g h there): on the dam break at a/40 the solves lost 0.7% of the water
+//! by T = 8 at the Remark 9 step and 1.2% at twice that step (7% by t = 1 s). With this option
+//! M_b acts on p − p̄, p̄ = ∮ (2τ/h_n) p / ∮ (2τ/h_n) the weighted mean surface pressure: the term
+//! still moves volume along the surface where the pressure differs from its mean, as Box 1's
+//! does, but creates none, and the surface's mean pressure is set by the volume (through Q)
+//! rather than by the penalty. p̄ is implicit, a rank-one term of the coupled matrix solved by
+//! Sherman–Morrison with the step's factorization (one extra solve per step, see [`RankOne`]).
+//! Measured on the dam break at a/40: the solves change the volume by −0.002% over the run
+//! (−4.6% without), the conservation error to T = 8 is 0.23% at the Remark 9 step and 0.02% at
+//! twice it.
 
 use crate::config::{FluidConfig, WallConfig};
 use crate::config::{MassBalance, Scheme};
@@ -112,8 +128,56 @@ pub struct MomentumBalance {
 
 /// The factored iteration matrices of one step.
 enum IterationFactors {
-    Staggered { hv: Factor, hp: Factor },
-    Monolithic { a: Factor },
+    Staggered {
+        hv: Factor,
+        hp: Factor,
+    },
+    Monolithic {
+        a: Factor,
+        surface_mean: Option<RankOne>,
+    },
+}
+
+/// A symmetric rank-one term u uᵀ added to a factored matrix A, solved by Sherman–Morrison:
+/// (A + u uᵀ)⁻¹ b = y − z (uᵀy)/(1 + uᵀz) with y = A⁻¹b and z = A⁻¹u, z computed once per step.
+///
+/// It carries `solver.volume_neutral_surface`: M_b acting on p − p̄, p̄ = wᵀp / W the M_b-weighted
+/// mean surface pressure (w = M_b 1, W = Σ w), is M_b − w wᵀ/W. In the coupled matrix the pressure
+/// block is −s H_p (s the pressure-row scale), so the term is + (s/W) w wᵀ: u = √(s/W) w on the
+/// pressure unknowns. M_b − w wᵀ/W is positive semidefinite (Cauchy–Schwarz in the M_b inner
+/// product), so the pressure block stays negative semidefinite, the matrix keeps its inertia and
+/// 1 + uᵀz > 0. The surface's mean pressure is then fixed by the volume, through Q, not by the
+/// penalty of M_b.
+struct RankOne {
+    u: Vec<f64>,
+    z: Vec<f64>,
+    denominator: f64,
+}
+
+impl RankOne {
+    fn new(u: Vec<f64>, a: &Factor) -> Result<Self, String> {
+        let mut z = u.clone();
+        a.solve_in_place(&mut z);
+        let denominator = 1.0 + dot(&u, &z);
+        if !(denominator > 0.0 && denominator.is_finite()) {
+            return Err(format!(
+                "Sherman–Morrison denominator 1 + uᵀA⁻¹u = {denominator:e} of the surface's mean pressure is not positive"
+            ));
+        }
+        Ok(Self { u, z, denominator })
+    }
+
+    /// Turns y = A⁻¹b into (A + u uᵀ)⁻¹ b in place.
+    fn correct(&self, y: &mut [f64]) {
+        let c = dot(&self.u, y) / self.denominator;
+        for (yi, zi) in y.iter_mut().zip(&self.z) {
+            *yi -= c * zi;
+        }
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// Largest number of halvings of Δt before a step is declared failed.
@@ -139,7 +203,10 @@ pub struct FluidSolver {
     /// The volume the remeshes changed so far, less what left the container, m²: the volume
     /// control of the next remesh makes it up, so that the residuals of single remeshes (up to
     /// a boundary triangle each, or more where the control finds no triangle to add) do not add
-    /// up over a run (measured on the dam break: −0.7% by T = 8 without it).
+    /// up over a run (measured on the dam break: −0.7% by T = 8 without it). One remesh makes
+    /// up at most h² of it (about two triangles), so that a drift built up over several remeshes
+    /// (where the fluid leaves a wall, the control has nothing to add) is not given back in
+    /// one: uncapped, a single remesh of the dam break at a/40 gave back 0.098% at once.
     remesh_volume_drift: f64,
     /// Current time, s.
     pub t: f64,
@@ -166,6 +233,7 @@ struct Scratch {
     coupled_full: Triplets,
     coupled_rhs: Vec<f64>,
     zeros: Vec<f64>,
+    surface_weights: Vec<f64>,
     r: Vec<f64>,
     rhs: Vec<f64>,
     x_old: Vec<Vec2>,
@@ -426,7 +494,8 @@ impl FluidSolver {
         // left the container, and prefers the old mesh's triangles (renumbered past the removed
         // nodes).
         let before = self.volume() - changes.outflow_volume;
-        let target = before - self.remesh_volume_drift;
+        let catch_up = h * h;
+        let target = before - self.remesh_volume_drift.clamp(-catch_up, catch_up);
         let previous = previous_elements(&self.mesh.elements, &keep);
         if !unchanged {
             self.nodes.retain(&keep);
@@ -614,9 +683,14 @@ impl FluidSolver {
                 IterationFactors::Staggered { hv, hp } => {
                     self.velocity_then_pressure(&dofs, &geo, dt, body_force, hv, hp)
                 }
-                IterationFactors::Monolithic { a } => {
-                    self.velocity_and_pressure(&dofs, &geo, dt, body_force, a)
-                }
+                IterationFactors::Monolithic { a, surface_mean } => self.velocity_and_pressure(
+                    &dofs,
+                    &geo,
+                    dt,
+                    body_force,
+                    a,
+                    surface_mean.as_ref(),
+                ),
             }
             // Nodes in no element fly ballistically: vⁿ + g Δt.
             for i in 0..n {
@@ -805,18 +879,55 @@ impl FluidSolver {
                 } else {
                     self.coupled_solver.factor(&mut self.scratch.coupled)
                 };
-                self.times.solve += ts.elapsed().as_secs_f64();
                 let a = a.map_err(|e| FluidError::Factorization {
                     matrix: "[M0/dt+K, Q; Qt, -H_p]",
                     t,
                     detail: e.0,
                 })?;
-                IterationFactors::Monolithic { a }
+                let surface_mean = if self.cfg.solver.volume_neutral_surface {
+                    self.surface_mean_term(dofs, geo, scale, &a)
+                        .map_err(|detail| FluidError::Factorization {
+                            matrix: "[M0/dt+K, Q; Qt, -H_p]",
+                            t,
+                            detail,
+                        })?
+                } else {
+                    None
+                };
+                self.times.solve += ts.elapsed().as_secs_f64();
+                IterationFactors::Monolithic { a, surface_mean }
             }
         };
         self.scratch.r.resize(dofs.n_velocity, 0.0);
         self.scratch.rhs.resize(dofs.n_pressure, 0.0);
         Ok(factors)
+    }
+
+    /// The rank-one term of `solver.volume_neutral_surface` for the coupled matrix `a` (see
+    /// [`RankOne`]); `None` without a free surface.
+    fn surface_mean_term(
+        &mut self,
+        dofs: &DofMap,
+        geo: &StepGeometry,
+        scale: f64,
+        a: &Factor,
+    ) -> Result<Option<RankOne>, String> {
+        let mut w = std::mem::take(&mut self.scratch.surface_weights);
+        assembly::surface_weights(&self.mesh, &self.scratch.x_old, geo, dofs, &mut w);
+        let total: f64 = w.iter().sum();
+        let term = if total > 0.0 {
+            let f = (scale / total).sqrt();
+            let nv = dofs.n_velocity;
+            let mut u = vec![0.0; nv + dofs.n_pressure];
+            for (ui, wi) in u[nv..].iter_mut().zip(&w) {
+                *ui = f * wi;
+            }
+            Some(RankOne::new(u, a)?)
+        } else {
+            None
+        };
+        self.scratch.surface_weights = w;
+        Ok(term)
     }
 
     /// r̄_m of the current iterate (Eq. 28b) into `scratch.r`; with `zero_pressure` without the
@@ -895,6 +1006,7 @@ impl FluidSolver {
         dt: f64,
         body_force: Vec2,
         a: &Factor,
+        surface_mean: Option<&RankOne>,
     ) {
         let ta = Instant::now();
         let nv = dofs.n_velocity;
@@ -913,6 +1025,9 @@ impl FluidSolver {
         let ts = Instant::now();
         let mut b = std::mem::take(&mut self.scratch.coupled_rhs);
         a.solve_in_place(&mut b);
+        if let Some(term) = surface_mean {
+            term.correct(&mut b);
+        }
         self.times.solve += ts.elapsed().as_secs_f64();
         self.add_velocity_increments(dofs, &b[..nv]);
         self.set_pressures(dofs, &b[nv..]);

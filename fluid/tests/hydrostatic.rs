@@ -102,7 +102,7 @@ fn paper_staggered_scheme_holds_a_tank_at_rest() {
     let (cfg, walls) = common::tank(
         0.05,
         1.0,
-        "[solver]\ndt_max = 0.01\nscheme = \"staggered\"\ntheta = 1.0\nmass_balance = \"paper\"",
+        "[solver]\ndt_max = 0.01\nscheme = \"staggered\"\ntheta = 1.0\nmass_balance = \"paper\"\nvolume_neutral_surface = false",
     );
     let mut s = FluidSolver::new(cfg, &walls, [0.0, -9.81]).unwrap();
     while s.t < 0.5 - 1e-9 {
@@ -118,15 +118,55 @@ fn a_moving_piston_pushes_the_fluid_without_leaks() {
     // A vertical piston at x = 0.25 moving at +0.2 m/s into water that fills x ∈ [0.3, 1.5]:
     // the wall segments move with the piston, no fluid node ends up behind it, and the volume is
     // kept (the fluid rises in front of the piston). The piston ends h/2 above the floor: the gap
-    // under it is an open boundary at depth (p ≈ −4 kPa), and through the free-surface term M_b
-    // of the FIC mass balance volume leaves there at a rate ∝ τ ~ Δt/2ρ (measured: the area
-    // change equals Δt ∮ (2τ/h) p to 4 digits; −1.5% with Δt = 0.01 s, −0.16% with Δt = 0.002 s,
-    // which this test uses). A piston that slides on the floor is not supported yet: its bottom
-    // node passing a floor node inverts the element between them and the step fails.
-    let cfg: fluid::config::FluidConfig = toml::from_str(
+    // under it is an open boundary at depth (p ≈ −4 kPa; see the next test for what Box 1's
+    // free-surface term does there). A piston that slides on the floor is not supported yet: its
+    // bottom node passing a floor node inverts the element between them and the step fails.
+    let mut s = piston("[solver]\ndt_max = 0.002");
+    let (v0, remesh, solve, removed) = run_piston(&mut s, 0.5);
+    println!("remesh {remesh:+.4} solve {solve:+.4} removed {removed}");
+    let piston = 0.25 + 0.2 * s.t;
+    let behind = (0..s.nodes.len())
+        .filter(|&i| s.nodes.is_fluid(i) && s.nodes.x[i].x < piston)
+        .count();
+    let dv = s.volume() / v0 - 1.0;
+    println!("piston at {piston:.3} m: {behind} fluid nodes behind it, volume change {dv:+.4}");
+    assert_eq!(behind, 0);
+    assert!(dv.abs() < 0.01);
+    assert!((s.walls.iter().find(|w| w.wall == 1).unwrap().a.x - piston).abs() < 1e-9);
+}
+
+#[test]
+fn volume_neutral_surface_term_stops_the_leak_under_the_piston() {
+    // The same piston with Δt = 0.01 s: Box 1's free-surface term M_b loses volume through the
+    // gap at depth at a rate ∝ τ ~ Δt/2ρ (the area change equals Δt ∮ (2τ/h_n) p dΓ to 4
+    // digits; −1.5% in 0.5 s with Δt = 0.01 s, −0.16% with Δt = 0.002 s). With `volume_neutral_surface` (the default) M_b
+    // acts on p − p̄, p̄ the weighted mean surface pressure, so summed over the nodes it moves no
+    // volume: the solves then change the volume only by compressibility, |p|/κ ≈ 2e-6 here.
+    let mut paper = piston("[solver]\ndt_max = 0.01\nvolume_neutral_surface = false");
+    let (_, _, solve_paper, _) = run_piston(&mut paper, 0.5);
+    let mut neutral = piston("[solver]\ndt_max = 0.01");
+    let (_, _, solve_neutral, _) = run_piston(&mut neutral, 0.5);
+    println!(
+        "solves' volume change: Box 1 {solve_paper:+.3e}, volume-neutral {solve_neutral:+.3e}"
+    );
+    assert!(
+        solve_paper < -0.005,
+        "the leak this test is about is gone: {solve_paper}"
+    );
+    assert!(solve_neutral.abs() < 2e-5);
+    let behind = (0..neutral.nodes.len())
+        .filter(|&i| neutral.nodes.is_fluid(i) && neutral.nodes.x[i].x < 0.25 + 0.2 * neutral.t)
+        .count();
+    assert_eq!(behind, 0);
+}
+
+/// Water filling x ∈ [0.3, 1.5], 0.5 m deep, and a vertical piston at x = 0.25 moving at
+/// +0.2 m/s whose lower end is h/2 above the floor; `extra` is appended to the fluid table.
+fn piston(extra: &str) -> FluidSolver {
+    let cfg: fluid::config::FluidConfig = toml::from_str(&format!(
         "density = 1000.0\nviscosity = 1e-3\nbulk_modulus = 2.2e9\nspacing = 0.05\n\
-         regions = [{ rectangle = { min = [0.3, 0.0], max = [1.5, 0.5] } }]\n[solver]\ndt_max = 0.002\n",
-    )
+         regions = [{{ rectangle = {{ min = [0.3, 0.0], max = [1.5, 0.5] }} }}]\n{extra}\n"
+    ))
     .unwrap();
     let walls = vec![
         fluid::config::WallConfig {
@@ -138,23 +178,19 @@ fn a_moving_piston_pushes_the_fluid_without_leaks() {
             velocity: [0.2, 0.0],
         },
     ];
-    let mut s = FluidSolver::new(cfg, &walls, [0.0, -9.81]).unwrap();
+    FluidSolver::new(cfg, &walls, [0.0, -9.81]).unwrap()
+}
+
+/// Runs to `t_end`; returns the initial volume, the volume changed by the remeshes and by the
+/// solves (relative to it) and the nodes removed.
+fn run_piston(s: &mut FluidSolver, t_end: f64) -> (f64, f64, f64, usize) {
     let v0 = s.volume();
     let (mut remesh, mut solve, mut removed) = (0.0, 0.0, 0);
-    while s.t < 0.5 - 1e-9 {
-        let r = s.step(0.5 - s.t).unwrap();
+    while s.t < t_end - 1e-9 {
+        let r = s.step(t_end - s.t).unwrap();
         remesh += (r.volume_after_remesh - r.volume_before_remesh) / v0;
         solve += (r.volume - r.volume_after_remesh) / v0;
         removed += r.changes.removed_wall + r.changes.removed_close;
     }
-    println!("remesh {remesh:+.4} solve {solve:+.4} removed {removed}");
-    let piston = 0.25 + 0.2 * s.t;
-    let behind = (0..s.nodes.len())
-        .filter(|&i| s.nodes.is_fluid(i) && s.nodes.x[i].x < piston)
-        .count();
-    let dv = s.volume() / v0 - 1.0;
-    println!("piston at {piston:.3} m: {behind} fluid nodes behind it, volume change {dv:+.4}");
-    assert_eq!(behind, 0);
-    assert!(dv.abs() < 0.01);
-    assert!((s.walls.iter().find(|w| w.wall == 1).unwrap().a.x - piston).abs() < 1e-9);
+    (v0, remesh, solve, removed)
 }

@@ -7,7 +7,14 @@
 //! Measures (issue 2): the front speed dZ/dT fitted over 1.2 ≤ T ≤ 2.5 against the same fit of
 //! the experiment; the RMS of Z over the experimental points in 0.5 ≤ T ≤ 3, unshifted and after
 //! the shift in T (0 ≤ s ≤ 0.5) that minimises it; the largest relative front error over the
-//! same points; the RMS of H over the experimental points of Table 6 that the run covers.
+//! same points; the RMS of H over the experimental points of Table 6 that the run covers before
+//! its return wave reaches the left wall.
+//!
+//! Why the cut: Table 6 falls steadily to its last point (τ = 7.4, H = 0.06), so no reflected
+//! wave had reached the column there. In the 4a tank of the scene the wave reflected by the right
+//! wall comes back to the left wall near τ = 7–7.6 (varying from run to run), and a point after
+//! its arrival compares the reflected wave with the experiment's undisturbed column. The RMS over
+//! all covered points is reported too.
 
 use crate::{interpolate, linear_fit, read_reference, Series};
 use anyhow::Result;
@@ -76,8 +83,14 @@ pub struct Errors {
     pub max_relative_front_error: f64,
     /// Mean (Z − Z_exp) / Z_exp: positive when the run is ahead.
     pub mean_relative_front_error: f64,
-    /// RMS of H − H_exp over Table 6 points the run covers (τ = t √(g/a)).
+    /// RMS of H − H_exp over the Table 6 points the run covers before its return wave reaches
+    /// the left wall (τ = t √(g/a)).
     pub rms_height: f64,
+    /// τ at which the run's return wave reaches the left wall: H first rises by more than
+    /// [`RETURN_WAVE_RISE`] above its lowest value so far; `None` if it does not within the run.
+    pub return_wave_tau: Option<f64>,
+    /// RMS of H − H_exp over all the Table 6 points the run covers.
+    pub rms_height_all: f64,
     /// Same with τ read as t √(2g/a) (the other normalisation found in the literature).
     pub rms_height_alt: f64,
 }
@@ -127,9 +140,11 @@ pub fn errors(c: &Curves, reference_dir: &Path) -> Result<Errors> {
         .iter()
         .filter_map(|&(t, z)| interpolate(&c.t_front, &c.z, t).map(|zs| (zs - z) / z))
         .collect();
-    let height_rms = |scale: f64| {
+    let return_wave_tau = return_wave(c);
+    let height_rms_until = |scale: f64, until: f64| {
         let e: Vec<f64> = height
             .iter()
+            .filter(|&&(tau, _)| tau * scale < until)
             .filter_map(|&(tau, h)| interpolate(&c.tau, &c.height, tau * scale).map(|hs| hs - h))
             .collect();
         (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt()
@@ -143,8 +158,29 @@ pub fn errors(c: &Curves, reference_dir: &Path) -> Result<Errors> {
         rms_shifted: best,
         max_relative_front_error: rel.iter().map(|x| x.abs()).fold(0.0, f64::max),
         mean_relative_front_error: rel.iter().sum::<f64>() / rel.len().max(1) as f64,
-        rms_height: height_rms(1.0),
+        rms_height: height_rms_until(1.0, return_wave_tau.unwrap_or(f64::INFINITY)),
+        return_wave_tau,
+        rms_height_all: height_rms_until(1.0, f64::INFINITY),
         // τ' = t √(2g/a) = √2 τ: the table's abscissa read as τ' means τ = τ'/√2.
-        rms_height_alt: height_rms(1.0 / 2f64.sqrt()),
+        rms_height_alt: height_rms_until(
+            1.0 / 2f64.sqrt(),
+            return_wave_tau.unwrap_or(f64::INFINITY),
+        ),
     })
+}
+
+/// The rise of H (a fraction of the initial height 2a) above its lowest value so far that marks
+/// the return wave at the left wall; the column's own surface jitters by about 0.01.
+pub const RETURN_WAVE_RISE: f64 = 0.05;
+
+/// The first τ at which H exceeds its running minimum by [`RETURN_WAVE_RISE`].
+fn return_wave(c: &Curves) -> Option<f64> {
+    let mut lowest = f64::INFINITY;
+    for (&tau, &h) in c.tau.iter().zip(&c.height) {
+        lowest = lowest.min(h);
+        if h > lowest + RETURN_WAVE_RISE {
+            return Some(tau);
+        }
+    }
+    None
 }

@@ -1,6 +1,12 @@
-//! The dam break at a coarse resolution (a/10, to T = 3): Newton iterations, mass and the front
+//! The dam break at a coarse resolution (a/20, to T = 3): Newton iterations, mass and the front
 //! against Martin & Moyce. The full-resolution comparison is `validation/README.md`'s command;
-//! the bounds here are the issue's where a/10 meets them and are stated where it does not.
+//! the bounds here are the issue's where a/20 meets them and are stated where it does not.
+//!
+//! Why not a/10 (the resolution this test had before): there the front is a tongue one element
+//! thick, and whether it stays attached to the main body decides the front error. Two step
+//! sequences of the same a/10 scene (this loop, and the coupler with frames every 0.02 s) gave a
+//! largest front error of 42% and 31%, the tongue attached in one and detached in the other; at
+//! a/20 the same pair agrees within 2 points (validation/README.md).
 
 use fluid::config::{FluidConfig, WallConfig};
 use fluid::probes::FluidProbe;
@@ -11,7 +17,7 @@ use validation::{workspace_root, Series};
 #[test]
 fn coarse_dam_break_front_mass_and_iterations() {
     let a = 0.146;
-    let n = 10.0;
+    let n = 20.0;
     let cfg: FluidConfig = toml::from_str(&format!(
         "density = 1000.0\nviscosity = 1e-3\nbulk_modulus = 2.2e9\nspacing = {}\nregions = [{{ rectangle = {{ min = [0.0, 0.0], max = [{a}, {}] }} }}]\n[solver]\ndt_max = 0.002\n",
         a / n,
@@ -68,23 +74,24 @@ fn coarse_dam_break_front_mass_and_iterations() {
     };
     let curves = Curves::from_series(&series, Setup { a, g: 9.81 }).unwrap();
     let e = errors(&curves, &workspace_root().join("validation/reference")).unwrap();
-    println!("a/10: median iterations {median}, max volume change {max_dv:.4}, {e:#?}");
+    println!("a/20: median iterations {median}, max volume change {max_dv:.4}, {e:#?}");
     // Issue: median ≤ 4 Newton iterations.
     assert!(median <= 4);
-    // The issue's figures are for the default resolution (a/40); at a/10 the front runs ahead
-    // of the experiment by up to about 20% and the alpha shape gains volume at the front (see
-    // validation/README.md): bounds stated for this resolution.
+    // The issue's figures are for the default resolution (a/40); at a/20 the front runs ahead
+    // of the experiment by up to about 25% (see validation/README.md): bounds stated for this
+    // resolution.
     assert!(
         e.mean_relative_front_error > 0.0,
         "a release at once runs ahead of the experiment"
     );
     // The volume control (fluid/src/mesh/volume_control.rs) keeps the stretched triangles of
-    // the thin front tongue, which the alpha shape alone drops: at a/10 the tip then runs further
-    // ahead near T = 1.2-1.6 (largest 21% before the control, 28.6% with it; at a/40 the issue's
-    // front checks pass either way, see validation/README.md). This bound guards that figure.
+    // the thin front tongue, which the alpha shape alone drops, so the tip runs further ahead
+    // near T = 1.2-1.6 (a/20: largest 20% before the control, 26% with it, 24.7% with the
+    // volume-neutral surface term; at a/40 the issue's front checks pass, see
+    // validation/README.md). This bound guards that figure.
     assert!(e.max_relative_front_error < 0.30);
     assert!(e.rms_shifted < 0.15 && e.best_shift < 0.4);
-    // Mass: the issue's bound (< 1%, for the default resolution) holds at a/10 too with the
-    // volume control (measured 0.93%; 4.2% without it).
+    // Mass: the issue's bound (< 1%, for the default resolution) holds at a/20 too (measured
+    // 0.06%; 0.80% with Box 1's free-surface term as printed, `volume_neutral_surface = false`).
     assert!(max_dv < 0.01, "volume change {max_dv}");
 }

@@ -200,6 +200,28 @@ pub fn pressure_matrix_entries(
     }
 }
 
+/// w = M_b 1 over the pressure unknowns into `out`: the free-surface weight ∫_Γt (2τ/h_n) N_i dΓ
+/// of each node (zero off the surface), the same edges and h_n as M_b. The net volume flux of the
+/// term M_b p is wᵀp.
+pub fn surface_weights(
+    mesh: &Mesh,
+    x: &[Vec2],
+    geo: &StepGeometry,
+    dofs: &DofMap,
+    out: &mut Vec<f64>,
+) {
+    out.clear();
+    out.resize(dofs.n_pressure, 0.0);
+    for s in &mesh.free_surface {
+        let el = s.element as usize;
+        let (tau, hn) = (geo.tau[el], geo.triangles[el].length);
+        let len = (x[s.b as usize] - x[s.a as usize]).norm();
+        let half = tau / hn * len;
+        out[dofs.pressure[s.a as usize] as usize] += half;
+        out[dofs.pressure[s.b as usize] as usize] += half;
+    }
+}
+
 /// Entries of Q (Box 1), Q_ij[a] = ∫ ∂_a N_i N_j dV, passed to `add(velocity row, pressure
 /// column, value)`.
 pub fn gradient_matrix_entries(
