@@ -86,10 +86,7 @@ fn bad_scenes_give_one_clear_error_naming_the_field_and_write_nothing() {
         ),
         (
             "volume-neutral surface with the staggered scheme",
-            TANK.replace(
-                "viscosity = 1.0e-3",
-                "viscosity = 1.0e-3\nsolver = { scheme = \"staggered\" }",
-            ),
+            TANK.replace("[fluid.solver]", "[fluid.solver]\nscheme = \"staggered\""),
             "fluid.solver.volume_neutral_surface",
         ),
         ("missing file", String::new(), "cannot read scene file"),

@@ -330,6 +330,7 @@ impl FluidSolver {
             dt,
             &self.iteration_state(self.gravity * mat.density, false),
             false,
+            None,
             &mut rhs,
         );
         hp.solve_in_place(&mut rhs);
@@ -951,6 +952,11 @@ impl FluidSolver {
         let mut rhs = std::mem::take(&mut self.scratch.rhs);
         let fs = self.cfg.solver.free_surface_terms;
         let state = self.iteration_state(body_force, false);
+        let neutral = self
+            .cfg
+            .solver
+            .volume_neutral_surface
+            .then_some(&self.scratch.surface_weights[..]);
         assembly::pressure_rhs(
             &self.mesh,
             geo,
@@ -959,6 +965,7 @@ impl FluidSolver {
             dt,
             &state,
             fs,
+            neutral,
             &mut rhs,
         );
         self.scratch.rhs = rhs;

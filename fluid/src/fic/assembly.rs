@@ -442,6 +442,10 @@ fn element_momentum_residual(
 ///       + ∫ N (1/n_f) Dn_f/Dt dV
 /// (Box 1; the f^pf term is the divergence of the full static momentum r̄_m of Eq. 20; t_n = 0
 /// on the free surface). Matrices on the geometry at tⁿ, f_p on the current configuration.
+///
+/// With `free_surface_terms` and `neutral_weights` = w of [`surface_weights`] (the
+/// volume-neutral surface term), the net of f_p's free-surface terms, Σ_i, is taken out in
+/// proportion to w, as M_b's is: they then move volume along the surface but create none.
 #[allow(clippy::too_many_arguments)]
 pub fn pressure_rhs(
     mesh: &Mesh,
@@ -451,6 +455,7 @@ pub fn pressure_rhs(
     dt: f64,
     s: &IterationState,
     free_surface_terms: bool,
+    neutral_weights: Option<&[f64]>,
     rhs: &mut [f64],
 ) {
     rhs.fill(0.0);
@@ -491,6 +496,7 @@ pub fn pressure_rhs(
     if !free_surface_terms {
         return;
     }
+    let mut net = 0.0;
     for sf in &mesh.free_surface {
         let (a, b) = (sf.a as usize, sf.b as usize);
         let edge = s.x[b] - s.x[a];
@@ -507,7 +513,20 @@ pub fn pressure_rhs(
         let acc = |i: usize| mat.density * (s.v[i] - s.v_old[i]).dot(&normal) / dt;
         let (aa, ab) = (acc(a), acc(b));
         let viscous = 2.0 / tc.length * 2.0 * mat.viscosity * dvn_dn * len / 2.0;
-        rhs[dofs.pressure[a] as usize] += tau * (len / 6.0 * (2.0 * aa + ab) - viscous);
-        rhs[dofs.pressure[b] as usize] += tau * (len / 6.0 * (aa + 2.0 * ab) - viscous);
+        let (fa, fb) = (
+            tau * (len / 6.0 * (2.0 * aa + ab) - viscous),
+            tau * (len / 6.0 * (aa + 2.0 * ab) - viscous),
+        );
+        rhs[dofs.pressure[a] as usize] += fa;
+        rhs[dofs.pressure[b] as usize] += fb;
+        net += fa + fb;
+    }
+    if let Some(w) = neutral_weights {
+        let total: f64 = w.iter().sum();
+        if total > 0.0 {
+            for (r, wi) in rhs.iter_mut().zip(w) {
+                *r -= wi * net / total;
+            }
+        }
     }
 }
