@@ -29,6 +29,10 @@ struct Args {
     /// Output folder.
     #[arg(long, default_value = "out/work_precision")]
     out: PathBuf,
+    /// Reuse a run already in the output folder whose scene file is the same and whose
+    /// summary says it completed (to resume a sweep, or to redo the table and plots only).
+    #[arg(long)]
+    reuse: bool,
 }
 
 struct RunResult {
@@ -54,7 +58,13 @@ fn main() -> Result<()> {
             let dir = args.out.join(&name);
             let scene = scene_for(&base, &name, a / n, cfl, args.t_end)?;
             let scene_path = args.out.join(format!("{name}.toml"));
-            std::fs::write(&scene_path, toml::to_string(&scene)?)?;
+            let text = toml::to_string(&scene)?;
+            if args.reuse && completed_with(&dir, &scene_path, &text) {
+                eprintln!("reusing {name}");
+                results.push(evaluate(&dir, n, cfl, a, &root)?);
+                continue;
+            }
+            std::fs::write(&scene_path, &text)?;
             eprintln!("running {name} ...");
             let status = Command::new(&coupler)
                 .args(["run", "--quiet", "--out"])
@@ -72,6 +82,16 @@ fn main() -> Result<()> {
     plot(&args.out, &results)?;
     report_order(&results);
     Ok(())
+}
+
+/// Did the run in `dir` complete from exactly the scene `text` (as written to `scene_path`)?
+fn completed_with(dir: &Path, scene_path: &Path, text: &str) -> bool {
+    let same_scene = std::fs::read_to_string(scene_path).is_ok_and(|s| s == text);
+    let completed = std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
+        .is_some_and(|v| v["status"] == "completed");
+    same_scene && completed
 }
 
 fn scene_for(base: &toml::Table, name: &str, h: f64, cfl: f64, t_end: f64) -> Result<toml::Table> {
@@ -145,9 +165,22 @@ fn write_csv(path: &Path, results: &[RunResult]) -> Result<()> {
 }
 
 fn plot(out: &Path, results: &[RunResult]) -> Result<()> {
+    // Results come resolution by resolution, so the factors repeat: sort before dedup.
     let mut cfls: Vec<f64> = results.iter().map(|r| r.cfl).collect();
+    cfls.sort_by(|a, b| b.total_cmp(a));
     cfls.dedup();
-    let labels: Vec<String> = cfls.iter().map(|c| format!("cfl {c}")).collect();
+    let mut ns: Vec<f64> = results.iter().map(|r| r.n).collect();
+    ns.sort_by(f64::total_cmp);
+    ns.dedup();
+    let resolutions = ns
+        .iter()
+        .map(|n| format!("a/{n}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let labels: Vec<String> = cfls
+        .iter()
+        .map(|c| format!("cfl {c} ({resolutions}, left to right)"))
+        .collect();
     let wall = |r: &RunResult| r.summary["wall_seconds"].as_f64().unwrap_or(f64::NAN);
     let curves = |f: &dyn Fn(&RunResult) -> f64| -> Vec<Curve> {
         cfls.iter()
