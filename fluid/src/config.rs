@@ -108,14 +108,16 @@ pub struct SolverParams {
     /// Include the free-surface terms ρ Dv_n/Dt and 2μ ∂v_n/∂n of f_p (Box 1), evaluated from the
     /// previous iterate (Remark 3).
     pub free_surface_terms: bool,
-    /// Take the net volume flux out of the FIC free-surface term: M_b (Box 1) acts on p − p̄,
-    /// with p̄ the M_b-weighted mean pressure of the free surface, so that the term moves volume
-    /// along the surface but creates or destroys none. Summed over all nodes, the mass balance of
-    /// Box 1 changes the fluid volume by Δt ∮ (2τ/h_n) p dΓ per step, a first-order leak in Δt
-    /// (τ ≈ Δt/2ρ) on any surface whose pressure is not exactly zero; with this option the solves
-    /// change the volume only through compressibility and n_f. `false` is Box 1 as printed.
-    /// Monolithic scheme only (p̄ is implicit: a rank-one term solved with the step's
-    /// factorization).
+    /// Take the net volume flux out of the FIC free-surface term: M_b (Box 1) acts on p − p̄_c,
+    /// with p̄_c the M_b-weighted mean pressure of the free surface of each fluid body c, so that
+    /// the term moves volume along a body's surface but creates or destroys none. Summed over a
+    /// body's nodes, the mass balance of Box 1 changes its volume by Δt ∮ (2τ/h_n) p dΓ per step,
+    /// a first-order leak in Δt (τ ≈ Δt/2ρ) on any surface whose pressure is not exactly zero;
+    /// with this option and `mass_balance = "mid_step"` the solves change each body's volume only
+    /// through compressibility and n_f (with `"paper"` the configuration error of Remark 5
+    /// remains). The same is done to f_p's free-surface terms when `free_surface_terms` is on.
+    /// `false` is Box 1 as printed. Monolithic scheme only (p̄_c is implicit: low-rank terms
+    /// solved with the step's factorization).
     pub volume_neutral_surface: bool,
 }
 

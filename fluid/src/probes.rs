@@ -122,44 +122,19 @@ fn highest_on_vertical(nodes: &Nodes, e: &[u32; 3], x: f64) -> Option<f64> {
     best
 }
 
-/// Elements of the largest connected fluid body (union–find over shared fluid nodes).
+/// Elements of the largest connected fluid body ([`Mesh::bodies`]).
 pub fn main_body(nodes: &Nodes, mesh: &Mesh) -> Vec<usize> {
-    let ne = mesh.elements.len();
-    if ne == 0 {
+    let (body, count) = mesh.bodies(nodes, false);
+    if count == 0 {
         return Vec::new();
     }
-    let mut parent: Vec<usize> = (0..ne).collect();
-    fn find(p: &mut [usize], mut i: usize) -> usize {
-        while p[i] != i {
-            p[i] = p[p[i]];
-            i = p[i];
-        }
-        i
+    let mut area = vec![0.0; count];
+    for (e, &b) in body.iter().enumerate() {
+        area[b] += signed_area(&nodes.x, &mesh.elements[e]);
     }
-    let mut owner = vec![usize::MAX; nodes.len()];
-    for (e, el) in mesh.elements.iter().enumerate() {
-        for &n in el {
-            let n = n as usize;
-            if !nodes.is_fluid(n) {
-                continue;
-            }
-            if owner[n] == usize::MAX {
-                owner[n] = e;
-            } else {
-                let (ra, rb) = (find(&mut parent, owner[n]), find(&mut parent, e));
-                if ra != rb {
-                    parent[ra.max(rb)] = ra.min(rb);
-                }
-            }
-        }
-    }
-    let mut area = vec![0.0; ne];
-    for e in 0..ne {
-        let r = find(&mut parent, e);
-        area[r] += signed_area(&nodes.x, &mesh.elements[e]);
-    }
-    let root = (0..ne)
+    // The largest; among equal areas the first (as numbered by their first element).
+    let root = (0..count)
         .max_by(|&a, &b| area[a].total_cmp(&area[b]).then(b.cmp(&a)))
         .unwrap();
-    (0..ne).filter(|&e| find(&mut parent, e) == root).collect()
+    (0..body.len()).filter(|&e| body[e] == root).collect()
 }

@@ -42,21 +42,24 @@
 //! prescribes (the area is quadratic in the positions, so the midpoint rule is exact): the loss in
 //! the solves dropped to 0.06% by T = 1 and 0.18% by T = 2.8.
 //!
-//! *Volume-neutral free-surface term (default `volume_neutral_surface = true`).* Summed over all
-//! nodes (q = 1) the FIC mass balance of Box 1 changes the fluid volume only through its
-//! free-surface term: ΔV = Δt ∮_Γt (2τ/h_n) p dΓ besides compressibility and n_f (the Laplacian
-//! rows sum to zero, and so does the body-force term). With τ ≈ Δt/2ρ that is a leak of first
-//! order in Δt wherever the computed surface pressure is not zero, and on a moving surface it is
-//! not (of the order of ρ g h there): on the dam break at a/40 the solves lost 0.7% of the water
-//! by T = 8 at the Remark 9 step and 1.2% at twice that step (7% by t = 1 s). With this option
-//! M_b acts on p − p̄, p̄ = ∮ (2τ/h_n) p / ∮ (2τ/h_n) the weighted mean surface pressure: the term
+//! *Volume-neutral free-surface term (default `volume_neutral_surface = true`).* Summed over the
+//! nodes of a fluid body (q = 1 on it) the FIC mass balance of Box 1 changes the body's volume
+//! only through its free-surface term: ΔV = Δt ∮_Γt (2τ/h_n) p dΓ besides compressibility and
+//! n_f (the Laplacian rows sum to zero, and so does the body-force term). With τ ≈ Δt/2ρ that is
+//! a leak of first order in Δt wherever the computed surface pressure is not zero, and on a
+//! moving surface it is not (of the order of ρ g h there): on the dam break at a/40 the solves
+//! lost 0.7% of the water by T = 8 at the Remark 9 step and 1.2% at twice that step (7% by
+//! t = 1 s). With this option M_b acts on p − p̄_c over the surface of each fluid body c,
+//! p̄_c = ∮_Γc (2τ/h_n) p / ∮_Γc (2τ/h_n) the body's weighted mean surface pressure: the term
 //! still moves volume along the surface where the pressure differs from its mean, as Box 1's
-//! does, but creates none, and the surface's mean pressure is set by the volume (through Q)
-//! rather than by the penalty. p̄ is implicit, a rank-one term of the coupled matrix solved by
-//! Sherman–Morrison with the step's factorization (one extra solve per step, see [`RankOne`]).
-//! Measured on the dam break at a/40: the solves change the volume by −0.002% over the run
-//! (−4.6% without), the conservation error to T = 8 is 0.23% at the Remark 9 step and 0.02% at
-//! twice it.
+//! does, but creates none, and each body's mean surface pressure is set by its volume (it is the
+//! Lagrange multiplier of the volume, acting on the surface through Q) rather than by the
+//! penalty. One p̄ for the whole mesh would let volume pass between bodies that do not touch
+//! (measured: a pool at rest next to the piston test gained 1.4% in 0.5 s). The p̄_c are implicit,
+//! low-rank terms of the coupled matrix solved by the Woodbury identity with the step's
+//! factorization ([`SurfaceMeans`]). Measured on the dam break at a/40 to t = 1 s: the solves
+//! change the volume by −0.003% (−4.6% without), and the conservation error to T = 8 is 0.016%
+//! at the Remark 9 step and at twice it (0.71% and 1.22% without).
 
 use crate::config::{FluidConfig, WallConfig};
 use crate::config::{MassBalance, Scheme};
@@ -134,50 +137,154 @@ enum IterationFactors {
     },
     Monolithic {
         a: Factor,
-        surface_mean: Option<RankOne>,
+        surface_mean: Option<SurfaceMeans>,
     },
 }
 
-/// A symmetric rank-one term u uᵀ added to a factored matrix A, solved by Sherman–Morrison:
-/// (A + u uᵀ)⁻¹ b = y − z (uᵀy)/(1 + uᵀz) with y = A⁻¹b and z = A⁻¹u, z computed once per step.
+/// The terms of `solver.volume_neutral_surface` in the coupled matrix: one low-rank term per
+/// fluid body c with a free surface, solved by the Woodbury identity with the step's
+/// factorization.
 ///
-/// It carries `solver.volume_neutral_surface`: M_b acting on p − p̄, p̄ = wᵀp / W the M_b-weighted
-/// mean surface pressure (w = M_b 1, W = Σ w), is M_b − w wᵀ/W. In the coupled matrix the pressure
-/// block is −s H_p (s the pressure-row scale), so the term is + (s/W) w wᵀ: u = √(s/W) w on the
-/// pressure unknowns. M_b − w wᵀ/W is positive semidefinite (Cauchy–Schwarz in the M_b inner
-/// product), so the pressure block stays negative semidefinite, the matrix keeps its inertia and
-/// 1 + uᵀz > 0. The surface's mean pressure is then fixed by the volume, through Q, not by the
-/// penalty of M_b.
-struct RankOne {
-    u: Vec<f64>,
-    z: Vec<f64>,
-    denominator: f64,
+/// M_b acting on p − p̄_c over c's surface, p̄_c = w_cᵀp / W_c the M_b-weighted mean surface
+/// pressure of the body (w_c = M_b 1_c, W_c = Σ w_c), is M_b − Σ_c w_c w_cᵀ/W_c. In the coupled
+/// matrix the pressure block is −s H_p (s the pressure-row scale), so the term added is
+/// Σ_c (s/W_c) w_c w_cᵀ = Σ_c u_c u_cᵀ with u_c = √(s/W_c) w_c on the pressure unknowns. Each
+/// M_b,c − w_c w_cᵀ/W_c is positive semidefinite (Cauchy–Schwarz in the M_b inner product), so
+/// the pressure block stays negative semidefinite and the matrix keeps its inertia. Each body's
+/// mean surface pressure is then fixed by its own volume, through Q, not by the penalty of M_b.
+/// With `free_surface_terms` a second term per body projects the Newton tangent of f_p's
+/// free-surface term the same way (u = −w_c/W_c, v = the column sums of that tangent over the
+/// body's edges), as `assembly::pressure_rhs` projects the term itself.
+///
+/// The fluid bodies lie in the blocks of the matrix A (bodies connected through wall nodes share
+/// a block; different blocks share no unknown), so A⁻¹u_c lives on c's block alone. The bodies of
+/// a block are numbered 0, 1, … (their slot), and one solve of A z = Σ u_c over the bodies of one
+/// slot gives A⁻¹u_c for every body of that slot, each on its own block: as many solves per term
+/// as the largest number of bodies in one block (usually one or two), whatever the number of
+/// bodies. The Woodbury matrix C = I + VᵀA⁻¹U is then block diagonal over the matrix blocks:
+/// (A + U Vᵀ)⁻¹ b = y − Z C⁻¹ Vᵀy, y = A⁻¹b, applied block by block.
+/// A sparse column: (unknown, value).
+type SparseColumn = Vec<(usize, f64)>;
+
+struct SurfaceMeans {
+    /// Matrix block of every unknown of the coupled system (`usize::MAX`: none).
+    block_of_unknown: Vec<usize>,
+    /// Per slot and term j: z = A⁻¹ Σ u_c,j over the bodies of that slot.
+    z: Vec<Vec<Vec<f64>>>,
+    /// Per block: its constrained bodies' v_c,j (by slot, then term), sparse.
+    v: Vec<Vec<Vec<SparseColumn>>>,
+    /// Per block with constrained bodies: C_B⁻¹, (bodies · m) square.
+    c_inv: Vec<Option<nalgebra::DMatrix<f64>>>,
+    /// Terms per body, m.
+    m: usize,
 }
 
-impl RankOne {
-    fn new(u: Vec<f64>, a: &Factor) -> Result<Self, String> {
-        let mut z = u.clone();
-        a.solve_in_place(&mut z);
-        let denominator = 1.0 + dot(&u, &z);
-        if !(denominator > 0.0 && denominator.is_finite()) {
-            return Err(format!(
-                "Sherman–Morrison denominator 1 + uᵀA⁻¹u = {denominator:e} of the surface's mean pressure is not positive"
-            ));
+impl SurfaceMeans {
+    /// From the sparse u_c,j and v_c,j per fluid body (`u[c]` has m columns, or none for a body
+    /// without a free surface), for the factored `a`.
+    fn new(
+        u: Vec<Vec<SparseColumn>>,
+        v: Vec<Vec<SparseColumn>>,
+        m: usize,
+        bodies: &assembly::SurfaceBodies,
+        block_of_unknown: Vec<usize>,
+        a: &Factor,
+    ) -> Result<Self, String> {
+        let n = block_of_unknown.len();
+        // Slots: the constrained bodies of each block in order.
+        let mut per_block: Vec<Vec<usize>> = vec![Vec::new(); bodies.blocks];
+        for (c, cols) in u.iter().enumerate() {
+            if !cols.is_empty() {
+                per_block[bodies.block_of_body[c]].push(c);
+            }
         }
-        Ok(Self { u, z, denominator })
+        let slots = per_block.iter().map(Vec::len).max().unwrap_or(0);
+        let z: Vec<Vec<Vec<f64>>> = (0..slots)
+            .map(|slot| {
+                (0..m)
+                    .map(|j| {
+                        let mut z = vec![0.0; n];
+                        for list in &per_block {
+                            if let Some(&c) = list.get(slot) {
+                                for &(i, x) in &u[c][j] {
+                                    z[i] += x;
+                                }
+                            }
+                        }
+                        a.solve_in_place(&mut z);
+                        z
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut v_by_block = Vec::with_capacity(bodies.blocks);
+        let mut c_inv = Vec::with_capacity(bodies.blocks);
+        let mut v = v;
+        for (b, list) in per_block.iter().enumerate() {
+            if list.is_empty() {
+                v_by_block.push(Vec::new());
+                c_inv.push(None);
+                continue;
+            }
+            let cols: Vec<Vec<SparseColumn>> =
+                list.iter().map(|&c| std::mem::take(&mut v[c])).collect();
+            let k = list.len() * m;
+            // Row (slot r, term j) against column (slot q, term l): δ + v_r,j · A⁻¹u_q,l, where
+            // A⁻¹u_q,l is z of slot q, term l on this block (v_r,j lives on the block).
+            let block = nalgebra::DMatrix::from_fn(k, k, |row, col| {
+                let d = if row == col { 1.0 } else { 0.0 };
+                d + sparse_dot(&cols[row / m][row % m], &z[col / m][col % m])
+            });
+            let inverse = block
+                .try_inverse()
+                .filter(|x| x.iter().all(|e| e.is_finite()))
+                .ok_or_else(|| {
+                    format!(
+                        "the Woodbury block I + VᵀA⁻¹U of matrix block {b}'s mean surface pressures is singular"
+                    )
+                })?;
+            v_by_block.push(cols);
+            c_inv.push(Some(inverse));
+        }
+        Ok(Self {
+            block_of_unknown,
+            z,
+            v: v_by_block,
+            c_inv,
+            m,
+        })
     }
 
-    /// Turns y = A⁻¹b into (A + u uᵀ)⁻¹ b in place.
+    /// Turns y = A⁻¹b into (A + U Vᵀ)⁻¹ b in place.
     fn correct(&self, y: &mut [f64]) {
-        let c = dot(&self.u, y) / self.denominator;
-        for (yi, zi) in y.iter_mut().zip(&self.z) {
-            *yi -= c * zi;
+        let m = self.m;
+        let s: Vec<Option<nalgebra::DVector<f64>>> = self
+            .v
+            .iter()
+            .zip(&self.c_inv)
+            .map(|(cols, inv)| {
+                inv.as_ref().map(|inv| {
+                    let t = nalgebra::DVector::from_iterator(
+                        cols.len() * m,
+                        cols.iter().flatten().map(|col| sparse_dot(col, y)),
+                    );
+                    inv * t
+                })
+            })
+            .collect();
+        for (i, yi) in y.iter_mut().enumerate() {
+            let b = self.block_of_unknown[i];
+            if let Some(Some(sb)) = s.get(b) {
+                for (k, sk) in sb.iter().enumerate() {
+                    *yi -= self.z[k / m][k % m][i] * sk;
+                }
+            }
         }
     }
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+fn sparse_dot(a: &[(usize, f64)], b: &[f64]) -> f64 {
+    a.iter().map(|&(i, x)| x * b[i]).sum()
 }
 
 /// Largest number of halvings of Δt before a step is declared failed.
@@ -233,7 +340,7 @@ struct Scratch {
     coupled_full: Triplets,
     coupled_rhs: Vec<f64>,
     zeros: Vec<f64>,
-    surface_weights: Vec<f64>,
+    surface_bodies: assembly::SurfaceBodies,
     r: Vec<f64>,
     rhs: Vec<f64>,
     x_old: Vec<Vec2>,
@@ -886,7 +993,7 @@ impl FluidSolver {
                     detail: e.0,
                 })?;
                 let surface_mean = if self.cfg.solver.volume_neutral_surface {
-                    self.surface_mean_term(dofs, geo, scale, &a)
+                    self.surface_mean_term(dofs, geo, dt, scale, &a)
                         .map_err(|detail| FluidError::Factorization {
                             matrix: "[M0/dt+K, Q; Qt, -H_p]",
                             t,
@@ -904,30 +1011,79 @@ impl FluidSolver {
         Ok(factors)
     }
 
-    /// The rank-one term of `solver.volume_neutral_surface` for the coupled matrix `a` (see
-    /// [`RankOne`]); `None` without a free surface.
+    /// The terms of `solver.volume_neutral_surface` for the coupled matrix `a` (see
+    /// [`SurfaceMeans`]); `None` without a free surface.
     fn surface_mean_term(
         &mut self,
         dofs: &DofMap,
         geo: &StepGeometry,
+        dt: f64,
         scale: f64,
         a: &Factor,
-    ) -> Result<Option<RankOne>, String> {
-        let mut w = std::mem::take(&mut self.scratch.surface_weights);
-        assembly::surface_weights(&self.mesh, &self.scratch.x_old, geo, dofs, &mut w);
-        let total: f64 = w.iter().sum();
-        let term = if total > 0.0 {
-            let f = (scale / total).sqrt();
-            let nv = dofs.n_velocity;
-            let mut u = vec![0.0; nv + dofs.n_pressure];
-            for (ui, wi) in u[nv..].iter_mut().zip(&w) {
-                *ui = f * wi;
+    ) -> Result<Option<SurfaceMeans>, String> {
+        let x = &self.scratch.x_old;
+        let bodies = assembly::SurfaceBodies::new(&self.mesh, &self.nodes, x, geo, dofs);
+        let nv = dofs.n_velocity;
+        let fs = self.cfg.solver.free_surface_terms;
+        let count = bodies.weights.len();
+        let (mut u, mut v) = (vec![Vec::new(); count], vec![Vec::new(); count]);
+        for (c, (list, &total)) in bodies.weights.iter().zip(&bodies.totals).enumerate() {
+            if total > 0.0 {
+                let f = (scale / total).sqrt();
+                let col: Vec<(usize, f64)> = list.iter().map(|&(d, w)| (nv + d, f * w)).collect();
+                u[c].push(col.clone());
+                v[c].push(col);
             }
-            Some(RankOne::new(u, a)?)
-        } else {
+        }
+        if fs {
+            let mut sums: Vec<std::collections::BTreeMap<usize, f64>> =
+                vec![Default::default(); count];
+            assembly::free_surface_tangent_entries(
+                &self.mesh,
+                x,
+                geo,
+                dofs,
+                &self.material,
+                dt,
+                scale,
+                |edge, _, col, value| {
+                    *sums[bodies.body_of_edge[edge]].entry(col).or_default() += value;
+                },
+            );
+            for (c, ((list, &total), sum)) in bodies
+                .weights
+                .iter()
+                .zip(&bodies.totals)
+                .zip(sums)
+                .enumerate()
+            {
+                if total > 0.0 {
+                    u[c].push(list.iter().map(|&(d, w)| (nv + d, -w / total)).collect());
+                    v[c].push(sum.into_iter().collect());
+                }
+            }
+        }
+        let term = if u.iter().all(|cols| cols.is_empty()) {
             None
+        } else {
+            let mut block_of_unknown = vec![usize::MAX; nv + dofs.n_pressure];
+            for (node, &b) in bodies.block_of_node.iter().enumerate() {
+                if b == usize::MAX {
+                    continue;
+                }
+                if dofs.velocity[node] != NONE {
+                    let d = dofs.velocity[node] as usize;
+                    block_of_unknown[d] = b;
+                    block_of_unknown[d + 1] = b;
+                }
+                if dofs.pressure[node] != NONE {
+                    block_of_unknown[nv + dofs.pressure[node] as usize] = b;
+                }
+            }
+            let m = if fs { 2 } else { 1 };
+            Some(SurfaceMeans::new(u, v, m, &bodies, block_of_unknown, a)?)
         };
-        self.scratch.surface_weights = w;
+        self.scratch.surface_bodies = bodies;
         Ok(term)
     }
 
@@ -956,7 +1112,7 @@ impl FluidSolver {
             .cfg
             .solver
             .volume_neutral_surface
-            .then_some(&self.scratch.surface_weights[..]);
+            .then_some(&self.scratch.surface_bodies);
         assembly::pressure_rhs(
             &self.mesh,
             geo,
@@ -1013,7 +1169,7 @@ impl FluidSolver {
         dt: f64,
         body_force: Vec2,
         a: &Factor,
-        surface_mean: Option<&RankOne>,
+        surface_mean: Option<&SurfaceMeans>,
     ) {
         let ta = Instant::now();
         let nv = dofs.n_velocity;

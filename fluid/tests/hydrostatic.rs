@@ -160,15 +160,77 @@ fn volume_neutral_surface_term_stops_the_leak_under_the_piston() {
     assert_eq!(behind, 0);
 }
 
-/// Water filling x ∈ [0.3, 1.5], 0.5 m deep, and a vertical piston at x = 0.25 moving at
-/// +0.2 m/s whose lower end is h/2 above the floor; `extra` is appended to the fluid table.
-fn piston(extra: &str) -> FluidSolver {
-    let cfg: fluid::config::FluidConfig = toml::from_str(&format!(
+#[test]
+fn each_body_keeps_its_own_volume() {
+    // The piston tank of the tests above and, in its own container, a pool at rest. With one mean
+    // surface pressure for the whole mesh, the volume the piston's gap would lose was made up in
+    // the pool (+1.4% there in 0.5 s, measured); each body has its own p̄, so each keeps its volume.
+    // With Box 1's term as printed the piston body loses 1.5%, the pool 0.16%.
+    let cfg: fluid::config::FluidConfig = toml::from_str(
         "density = 1000.0\nviscosity = 1e-3\nbulk_modulus = 2.2e9\nspacing = 0.05\n\
-         regions = [{{ rectangle = {{ min = [0.3, 0.0], max = [1.5, 0.5] }} }}]\n{extra}\n"
-    ))
+         regions = [{ rectangle = { min = [0.3, 0.0], max = [1.5, 0.5] } }, \
+                    { rectangle = { min = [2.0, 0.0], max = [3.0, 0.3] } }]\n\
+         [solver]\ndt_max = 0.01\n",
+    )
     .unwrap();
-    let walls = vec![
+    let mut walls = piston_walls();
+    walls.push(fluid::config::WallConfig {
+        polyline: vec![[2.0, 1.0], [2.0, 0.0], [3.0, 0.0], [3.0, 1.0]],
+        velocity: [0.0, 0.0],
+    });
+    let mut s = FluidSolver::new(cfg, &walls, [0.0, -9.81]).unwrap();
+    // Volume left and right of x = 1.75, between the containers.
+    let split = |s: &FluidSolver, x: &[Vector2<f64>]| {
+        let (mut a, mut b) = (0.0, 0.0);
+        for e in &s.mesh.elements {
+            let v = fluid::mesh::signed_area(x, e);
+            if x[e[0] as usize].x < 1.75 {
+                a += v;
+            } else {
+                b += v;
+            }
+        }
+        (a, b)
+    };
+    let (a0, b0) = split(&s, &s.nodes.x);
+    let (mut piston, mut pool) = (0.0, 0.0);
+    while s.t < 0.5 - 1e-9 {
+        s.step(0.5 - s.t).unwrap();
+        let (a_start, b_start) = split(&s, s.positions_at_step_start());
+        let (a_end, b_end) = split(&s, &s.nodes.x);
+        piston += (a_end - a_start) / a0;
+        pool += (b_end - b_start) / b0;
+    }
+    println!("solves' volume change: piston body {piston:+.3e}, resting pool {pool:+.3e}");
+    assert!(piston.abs() < 2e-5);
+    assert!(pool.abs() < 2e-5);
+}
+
+#[test]
+fn volume_neutral_free_surface_terms_keep_newton_convergence() {
+    // With Box 1's free-surface terms of f_p the volume-neutral term projects their Newton
+    // tangent as it projects the terms (a second column per body): without that the piston
+    // needed 9.7 iterations per step instead of 3 (measured).
+    let mut s = piston("[solver]\ndt_max = 0.01\nfree_surface_terms = true");
+    let v0 = s.volume();
+    let (mut solve, mut iterations, mut steps) = (0.0, 0, 0);
+    while s.t < 0.3 - 1e-9 {
+        let r = s.step(0.3 - s.t).unwrap();
+        assert!(r.converged);
+        solve += (r.volume - r.volume_after_remesh) / v0;
+        iterations += r.iterations;
+        steps += 1;
+    }
+    let mean = iterations as f64 / steps as f64;
+    println!(
+        "free-surface terms, volume-neutral: solves {solve:+.3e}, {mean:.2} iterations per step"
+    );
+    assert!(solve.abs() < 2e-5);
+    assert!(mean < 4.0);
+}
+
+fn piston_walls() -> Vec<fluid::config::WallConfig> {
+    vec![
         fluid::config::WallConfig {
             polyline: vec![[0.0, 1.5], [0.0, 0.0], [1.5, 0.0], [1.5, 1.5]],
             velocity: [0.0, 0.0],
@@ -177,8 +239,18 @@ fn piston(extra: &str) -> FluidSolver {
             polyline: vec![[0.25, 0.025], [0.25, 1.2]],
             velocity: [0.2, 0.0],
         },
-    ];
-    FluidSolver::new(cfg, &walls, [0.0, -9.81]).unwrap()
+    ]
+}
+
+/// Water filling x ∈ [0.3, 1.5], 0.5 m deep, and a vertical piston at x = 0.25 moving at
+/// +0.2 m/s whose lower end is h/2 above the floor; `extra` is appended to the fluid table.
+fn piston(extra: &str) -> FluidSolver {
+    let cfg: fluid::config::FluidConfig = toml::from_str(&format!(
+        "density = 1000.0\nviscosity = 1e-3\nbulk_modulus = 2.2e9\nspacing = 0.05\n\
+         regions = [{{ rectangle = {{ min = [0.3, 0.0], max = [1.5, 0.5] }} }}]\n{extra}\n"
+    ))
+    .unwrap();
+    FluidSolver::new(cfg, &piston_walls(), [0.0, -9.81]).unwrap()
 }
 
 /// Runs to `t_end`; returns the initial volume, the volume changed by the remeshes and by the

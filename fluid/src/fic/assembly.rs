@@ -200,25 +200,71 @@ pub fn pressure_matrix_entries(
     }
 }
 
-/// w = M_b 1 over the pressure unknowns into `out`: the free-surface weight ∫_Γt (2τ/h_n) N_i dΓ
-/// of each node (zero off the surface), the same edges and h_n as M_b. The net volume flux of the
-/// term M_b p is wᵀp.
-pub fn surface_weights(
-    mesh: &Mesh,
-    x: &[Vec2],
-    geo: &StepGeometry,
-    dofs: &DofMap,
-    out: &mut Vec<f64>,
-) {
-    out.clear();
-    out.resize(dofs.n_pressure, 0.0);
-    for s in &mesh.free_surface {
-        let el = s.element as usize;
-        let (tau, hn) = (geo.tau[el], geo.triangles[el].length);
-        let len = (x[s.b as usize] - x[s.a as usize]).norm();
-        let half = tau / hn * len;
-        out[dofs.pressure[s.a as usize] as usize] += half;
-        out[dofs.pressure[s.b as usize] as usize] += half;
+/// The free surface by fluid body ([`Mesh::bodies`], through fluid nodes), with the weights of
+/// M_b: for body c, w_c = M_b 1_c, the row sums of M_b over c's free-surface edges,
+/// ∫_Γc (2τ/h_n) N_i dΓ per node (the same edges and h_n as M_b). The net volume flux of M_b p
+/// out of body c is w_cᵀp. Also the blocks of the solver's matrices: the bodies connected through
+/// wall nodes too (elements of different blocks share no unknown; a block holds one or more
+/// fluid bodies).
+#[derive(Debug, Default, Clone)]
+pub struct SurfaceBodies {
+    /// Per fluid body: (pressure unknown, w) of its free-surface nodes, sorted (empty without a
+    /// free surface).
+    pub weights: Vec<Vec<(usize, f64)>>,
+    /// Per fluid body: Σ w.
+    pub totals: Vec<f64>,
+    /// Per free-surface edge of the mesh (as `mesh.free_surface`): its fluid body.
+    pub body_of_edge: Vec<usize>,
+    /// Per fluid body: its matrix block.
+    pub block_of_body: Vec<usize>,
+    /// Per node: its matrix block (`usize::MAX` for a node in no element).
+    pub block_of_node: Vec<usize>,
+    /// Number of matrix blocks.
+    pub blocks: usize,
+}
+
+impl SurfaceBodies {
+    /// On the geometry `x` (that of M_b).
+    pub fn new(mesh: &Mesh, nodes: &Nodes, x: &[Vec2], geo: &StepGeometry, dofs: &DofMap) -> Self {
+        let (body, count) = mesh.bodies(nodes, false);
+        let (block, blocks) = mesh.bodies(nodes, true);
+        let mut out = SurfaceBodies {
+            weights: vec![Vec::new(); count],
+            totals: vec![0.0; count],
+            body_of_edge: Vec::with_capacity(mesh.free_surface.len()),
+            block_of_body: vec![0; count],
+            block_of_node: vec![usize::MAX; nodes.len()],
+            blocks,
+        };
+        for (e, el) in mesh.elements.iter().enumerate() {
+            out.block_of_body[body[e]] = block[e];
+            for &n in el {
+                out.block_of_node[n as usize] = block[e];
+            }
+        }
+        for s in &mesh.free_surface {
+            let el = s.element as usize;
+            let c = body[el];
+            out.body_of_edge.push(c);
+            let (tau, hn) = (geo.tau[el], geo.triangles[el].length);
+            let len = (x[s.b as usize] - x[s.a as usize]).norm();
+            let half = tau / hn * len;
+            let list = &mut out.weights[c];
+            list.push((dofs.pressure[s.a as usize] as usize, half));
+            list.push((dofs.pressure[s.b as usize] as usize, half));
+        }
+        for (list, total) in out.weights.iter_mut().zip(&mut out.totals) {
+            list.sort_unstable_by_key(|&(d, _)| d);
+            list.dedup_by(|next, kept| {
+                let same = next.0 == kept.0;
+                if same {
+                    kept.1 += next.1;
+                }
+                same
+            });
+            *total = list.iter().map(|&(_, w)| w).sum();
+        }
+        out
     }
 }
 
@@ -300,9 +346,34 @@ pub fn coupled_matrix_entries(
     if !free_surface_terms {
         return;
     }
-    // Pressure row i, velocity column (j, a): −scale · ∂(−f_p,i)/∂v_j,a with
-    // f_p,i ⊃ τ ρ/Δt ∫ N_i N_j dΓ (v_j − vⁿ_j)·n.
-    for s in &mesh.free_surface {
+    free_surface_tangent_entries(
+        mesh,
+        x,
+        geo,
+        dofs,
+        mat,
+        dt,
+        pressure_scale,
+        |_, row, col, v| add(nv + row, col, v),
+    );
+}
+
+/// The derivative of f_p's free-surface term ∫_Γt τ N ρ Dv_n/Dt with respect to the velocities,
+/// in the pressure rows of the coupled matrix: pressure row i, velocity column (j, a),
+/// −scale · ∂(−f_p,i)/∂v_j,a with f_p,i ⊃ τ ρ/Δt ∫ N_i N_j dΓ (v_j − vⁿ_j)·n. Passed to
+/// `add(surface edge, pressure unknown, velocity unknown, value)`.
+#[allow(clippy::too_many_arguments)]
+pub fn free_surface_tangent_entries(
+    mesh: &Mesh,
+    x: &[Vec2],
+    geo: &StepGeometry,
+    dofs: &DofMap,
+    mat: &Material,
+    dt: f64,
+    pressure_scale: f64,
+    mut add: impl FnMut(usize, usize, usize, f64),
+) {
+    for (k, s) in mesh.free_surface.iter().enumerate() {
         let el = s.element as usize;
         let tau = geo.tau[el];
         let edge = x[s.b as usize] - x[s.a as usize];
@@ -313,7 +384,7 @@ pub fn coupled_matrix_entries(
         let n = Vec2::new(edge.y, -edge.x) / len;
         let ends = [s.a as usize, s.b as usize];
         for (ii, &i) in ends.iter().enumerate() {
-            let row = nv + dofs.pressure[i] as usize;
+            let row = dofs.pressure[i] as usize;
             for (jj, &j) in ends.iter().enumerate() {
                 let col = dofs.velocity[j];
                 if col == NONE {
@@ -321,8 +392,8 @@ pub fn coupled_matrix_entries(
                 }
                 let m = len / 6.0 * if ii == jj { 2.0 } else { 1.0 };
                 let c = pressure_scale * tau * mat.density / dt * m;
-                add(row, col as usize, c * n.x);
-                add(row, col as usize + 1, c * n.y);
+                add(k, row, col as usize, c * n.x);
+                add(k, row, col as usize + 1, c * n.y);
             }
         }
     }
@@ -443,9 +514,9 @@ fn element_momentum_residual(
 /// (Box 1; the f^pf term is the divergence of the full static momentum r̄_m of Eq. 20; t_n = 0
 /// on the free surface). Matrices on the geometry at tⁿ, f_p on the current configuration.
 ///
-/// With `free_surface_terms` and `neutral_weights` = w of [`surface_weights`] (the
-/// volume-neutral surface term), the net of f_p's free-surface terms, Σ_i, is taken out in
-/// proportion to w, as M_b's is: they then move volume along the surface but create none.
+/// With `free_surface_terms` and `neutral` (the volume-neutral surface term), the net of f_p's
+/// free-surface terms over each body is taken out of that body in proportion to its w, as M_b's
+/// is: they then move volume along the body's surface but create none.
 #[allow(clippy::too_many_arguments)]
 pub fn pressure_rhs(
     mesh: &Mesh,
@@ -455,7 +526,7 @@ pub fn pressure_rhs(
     dt: f64,
     s: &IterationState,
     free_surface_terms: bool,
-    neutral_weights: Option<&[f64]>,
+    neutral: Option<&SurfaceBodies>,
     rhs: &mut [f64],
 ) {
     rhs.fill(0.0);
@@ -496,8 +567,8 @@ pub fn pressure_rhs(
     if !free_surface_terms {
         return;
     }
-    let mut net = 0.0;
-    for sf in &mesh.free_surface {
+    let mut net = vec![0.0; neutral.map_or(0, |b| b.weights.len())];
+    for (k, sf) in mesh.free_surface.iter().enumerate() {
         let (a, b) = (sf.a as usize, sf.b as usize);
         let edge = s.x[b] - s.x[a];
         let len = edge.norm();
@@ -519,13 +590,16 @@ pub fn pressure_rhs(
         );
         rhs[dofs.pressure[a] as usize] += fa;
         rhs[dofs.pressure[b] as usize] += fb;
-        net += fa + fb;
+        if let Some(b) = neutral {
+            net[b.body_of_edge[k]] += fa + fb;
+        }
     }
-    if let Some(w) = neutral_weights {
-        let total: f64 = w.iter().sum();
-        if total > 0.0 {
-            for (r, wi) in rhs.iter_mut().zip(w) {
-                *r -= wi * net / total;
+    if let Some(b) = neutral {
+        for ((list, &total), &net) in b.weights.iter().zip(&b.totals).zip(&net) {
+            if total > 0.0 {
+                for &(d, w) in list {
+                    rhs[d] -= w * net / total;
+                }
             }
         }
     }

@@ -52,6 +52,51 @@ pub struct Wetting<'a> {
 }
 
 impl Mesh {
+    /// The fluid bodies: elements connected through shared fluid nodes, and with `through_walls`
+    /// through shared wall nodes too (then the bodies are the blocks of the solver's matrices:
+    /// elements of different bodies share no unknown). Returns the body of every element,
+    /// numbered 0, 1, … in the order of each body's first element, and the number of bodies.
+    pub fn bodies(&self, nodes: &Nodes, through_walls: bool) -> (Vec<usize>, usize) {
+        let ne = self.elements.len();
+        let mut parent: Vec<usize> = (0..ne).collect();
+        fn find(p: &mut [usize], mut i: usize) -> usize {
+            while p[i] != i {
+                p[i] = p[p[i]];
+                i = p[i];
+            }
+            i
+        }
+        let mut owner = vec![usize::MAX; nodes.len()];
+        for (e, el) in self.elements.iter().enumerate() {
+            for &n in el {
+                let n = n as usize;
+                if !through_walls && !nodes.is_fluid(n) {
+                    continue;
+                }
+                if owner[n] == usize::MAX {
+                    owner[n] = e;
+                } else {
+                    let (ra, rb) = (find(&mut parent, owner[n]), find(&mut parent, e));
+                    if ra != rb {
+                        parent[ra.max(rb)] = ra.min(rb);
+                    }
+                }
+            }
+        }
+        let mut label = vec![usize::MAX; ne];
+        let mut body = vec![0; ne];
+        let mut count = 0;
+        for e in 0..ne {
+            let r = find(&mut parent, e);
+            if label[r] == usize::MAX {
+                label[r] = count;
+                count += 1;
+            }
+            body[e] = label[r];
+        }
+        (body, count)
+    }
+
     /// Builds the mesh of the cloud: Delaunay, then the alpha shape (`up` is the unit vector
     /// against gravity, if any), then the volume control if given.
     pub fn build(
