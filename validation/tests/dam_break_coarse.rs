@@ -87,8 +87,8 @@ fn coarse_dam_break_front_mass_and_iterations() {
     // The volume control (fluid/src/mesh/volume_control.rs) keeps the stretched triangles of
     // the thin front tongue, which the alpha shape alone drops, so the tip runs further ahead
     // near T = 1.2-1.6 (a/20: largest 20% before the control, 26% with it, 24.7% with the
-    // volume-neutral surface term; at a/40 the front checks pass, see
-    // validation/README.md). This bound guards that figure.
+    // volume-neutral surface term; see validation/README.md for a/40). This bound guards that
+    // figure.
     assert!(e.max_relative_front_error < 0.30);
     assert!(e.rms_shifted < 0.15 && e.best_shift < 0.4);
     // Mass: the bound (< 1%, for the default resolution) holds at a/20 too (measured
