@@ -85,6 +85,14 @@ fn bad_scenes_give_one_clear_error_naming_the_field_and_write_nothing() {
             "fluid.remesh.volume_control_radius",
         ),
         (
+            "volume control reach below its radius",
+            TANK.replace(
+                "viscosity = 1.0e-3",
+                "viscosity = 1.0e-3\nremesh = { volume_control_reach = 1.2 }",
+            ),
+            "fluid.remesh.volume_control_reach",
+        ),
+        (
             "volume-neutral surface with the staggered scheme",
             TANK.replace("[fluid.solver]", "[fluid.solver]\nscheme = \"staggered\""),
             "fluid.solver.volume_neutral_surface",

@@ -184,6 +184,12 @@ pub struct RemeshParams {
     /// free-surface triangles with a circumradius up to this (× h, above `alpha`) or removing
     /// free-surface triangles; 0 turns it off.
     pub volume_control_radius: f64,
+    /// Where no triangle up to `volume_control_radius` is left and volume is still missing, the
+    /// volume control adds triangles with a circumradius up to this (× h, at least
+    /// `volume_control_radius`). Measured on the dam break: with the reach equal to the radius
+    /// (1.5), two runs in five met remeshes losing up to 0.1% that the control could not make
+    /// up (the run-up leaving a wall, a plunging wave raining drops); with 2.0, none.
+    pub volume_control_reach: f64,
 }
 
 impl Default for RemeshParams {
@@ -196,6 +202,7 @@ impl Default for RemeshParams {
             skip_displacement: 1e-3,
             wetting_distance: 0.5,
             volume_control_radius: 1.5,
+            volume_control_reach: 2.0,
         }
     }
 }
@@ -311,6 +318,15 @@ impl FluidConfig {
                 format!(
                     "must be above remesh.alpha = {} (it adds triangles the alpha shape left out), or 0 to turn the volume control off",
                     m.alpha
+                ),
+            );
+        }
+        if m.volume_control_radius > 0.0 && m.volume_control_reach < m.volume_control_radius {
+            return bad(
+                "remesh.volume_control_reach",
+                format!(
+                    "must be at least remesh.volume_control_radius = {}",
+                    m.volume_control_radius
                 ),
             );
         }

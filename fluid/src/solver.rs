@@ -619,6 +619,7 @@ impl FluidSolver {
             target,
             tolerance: VOLUME_CONTROL_TOLERANCE * target.abs(),
             max_radius: params.volume_control_radius * h,
+            reach_radius: params.volume_control_reach * h,
             previous: &previous,
             drops: &stands_for,
         });

@@ -108,7 +108,7 @@ impl Mesh {
         control: Option<&VolumeControl>,
     ) -> Mesh {
         let triangles = delaunay::triangulate(&nodes.x);
-        let pool_radius = control.map_or(alpha * h, |c| c.max_radius.max(alpha * h));
+        let pool_radius = control.map_or(alpha * h, |c| c.reach_radius.max(alpha * h));
         let (mut elements, pool) = alpha_shape::fluid_triangles_and_pool(
             nodes,
             &triangles,

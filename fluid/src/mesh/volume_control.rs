@@ -11,7 +11,9 @@
 //! remesh makes it such that the volume is kept. After the alpha shape, if the fluid volume differs
 //! from the target by more than a tolerance:
 //! - a loss is made up by adding Delaunay triangles across the free surface with a circumradius
-//!   up to `max_radius` (above α h), those of the previous mesh first, then the smallest;
+//!   up to `max_radius` (above α h), those of the previous mesh first, then the smallest; when
+//!   none is left and volume is still missing, up to `reach_radius` (where a plunging wave or a
+//!   film leaving a wall opens gaps wider than `max_radius`);
 //! - a gain is given back by removing fluid triangles on the free surface, those new in this mesh
 //!   first, then the largest; a removal never leaves a fluid node without an element.
 //!
@@ -46,6 +48,9 @@ pub struct VolumeControl<'a> {
     pub tolerance: f64,
     /// The largest circumradius of a triangle added, m.
     pub max_radius: f64,
+    /// The largest circumradius of a triangle added once none up to `max_radius` is left, m
+    /// (at least `max_radius`).
+    pub reach_radius: f64,
     /// The elements of the previous mesh in the current node numbering, each sorted, and sorted.
     pub previous: &'a [[u32; 3]],
     /// Per node, the volume it carries if it is in no element of the mesh built (a drop): its
@@ -126,6 +131,7 @@ pub fn control_volume(
     let was_fluid = |t: &[u32; 3]| control.previous.binary_search(&sorted(t)).is_ok();
     let all_fluid = |t: &[u32; 3]| t.iter().all(|&n| nodes.is_fluid(n as usize));
     let radius = |t: &[u32; 3]| circumradius(x[t[0] as usize], x[t[1] as usize], x[t[2] as usize]);
+    let mut max_radius = control.max_radius;
     for _ in 0..MAX_PASSES {
         let excess = volume - control.mesh_target(nodes, fluid);
         if excess.abs() <= control.tolerance {
@@ -147,7 +153,7 @@ pub fn control_volume(
                 })
                 .filter_map(|t| {
                     let r = radius(t);
-                    (r <= control.max_radius).then_some((!was_fluid(t), r, *t))
+                    (r <= max_radius).then_some((!was_fluid(t), r, *t))
                 })
                 .collect();
             candidates.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
@@ -209,6 +215,10 @@ pub fn control_volume(
             });
         }
         if (report.added, report.removed) == before {
+            if excess < 0.0 && max_radius < control.reach_radius {
+                max_radius = control.reach_radius;
+                continue;
+            }
             break;
         }
     }
@@ -243,6 +253,7 @@ mod tests {
             target,
             tolerance: 1e-12,
             max_radius: 1.5,
+            reach_radius: 1.5,
             previous,
             drops: &[],
         }
@@ -265,11 +276,16 @@ mod tests {
         );
         assert!((kept.volume(&n.x) - (ABC + ABD)).abs() < 1e-12);
         assert_eq!(kept.control.added, 1);
-        // A triangle beyond `max_radius` is never added.
+        // A triangle beyond `max_radius` is added only within the reach, once nothing closer is
+        // left.
         let mut tight = control(ABC + ABD, &previous);
         tight.max_radius = 1.25;
+        tight.reach_radius = 1.25;
         let m = Mesh::build(&n, 1.0, 1.2, None, None, Some(&tight));
         assert!((m.volume(&n.x) - ABD).abs() < 1e-12);
+        tight.reach_radius = 1.3;
+        let m = Mesh::build(&n, 1.0, 1.2, None, None, Some(&tight));
+        assert!((m.volume(&n.x) - (ABC + ABD)).abs() < 1e-12);
     }
 
     #[test]
