@@ -86,7 +86,7 @@ fn coarse_dam_break_front_mass_and_iterations() {
     );
     // The volume control (fluid/src/mesh/volume_control.rs) keeps the stretched triangles of
     // the thin front tongue, which the alpha shape alone drops, so the tip runs further ahead
-    // near T = 1.2-1.6 (a/20: largest 20% before the control, 26% with it, 24.7% with the
+    // near T = 1.2-1.6 (a/20: largest 20% before the control, 26% with it, 21-25% with the
     // volume-neutral surface term; see validation/README.md for a/40). This bound guards that
     // figure.
     assert!(e.max_relative_front_error < 0.30);
