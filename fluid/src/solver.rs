@@ -184,7 +184,7 @@ impl SurfaceMeans {
     /// without a free surface), for the factored `a`.
     fn new(
         u: Vec<Vec<SparseColumn>>,
-        v: Vec<Vec<SparseColumn>>,
+        mut v: Vec<Vec<SparseColumn>>,
         m: usize,
         bodies: &assembly::SurfaceBodies,
         block_of_unknown: Vec<usize>,
@@ -219,7 +219,6 @@ impl SurfaceMeans {
             .collect();
         let mut v_by_block = Vec::with_capacity(bodies.blocks);
         let mut c_inv = Vec::with_capacity(bodies.blocks);
-        let mut v = v;
         for (b, list) in per_block.iter().enumerate() {
             if list.is_empty() {
                 v_by_block.push(Vec::new());
@@ -576,8 +575,8 @@ impl FluidSolver {
         let mut changes = NodeChanges::default();
         // The volume each node stands for: its nodal volume in the old mesh, or what it carries
         // as a drop.
-        let n = self.nodes.len();
-        let mut stands_for = self.mesh.nodal_volumes(&self.nodes.x, n);
+        let mut stands_for = Vec::new();
+        crate::coupling::node_volumes(&self.nodes, &self.mesh, &mut stands_for);
         for (i, v) in stands_for.iter_mut().enumerate() {
             if !self.mesh.in_mesh.get(i).copied().unwrap_or(false) {
                 *v = self.nodes.carried_volume[i];

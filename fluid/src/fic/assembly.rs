@@ -7,7 +7,7 @@
 
 use super::element::Simplex;
 use crate::linear::LowerTriplets;
-use crate::mesh::Mesh;
+use crate::mesh::{Mesh, SurfaceEdge};
 use crate::nodes::{Nodes, Vec2};
 
 /// A 3-node triangle.
@@ -185,9 +185,7 @@ pub fn pressure_matrix_entries(
         }
     }
     for s in &mesh.free_surface {
-        let el = s.element as usize;
-        let (tau, hn) = (geo.tau[el], geo.triangles[el].length);
-        let len = (x[s.b as usize] - x[s.a as usize]).norm();
+        let (tau, hn, len) = surface_edge_terms(s, x, geo);
         let c = 2.0 * tau / hn * len / 6.0;
         let (pa, pb) = (
             dofs.pressure[s.a as usize] as usize,
@@ -198,6 +196,14 @@ pub fn pressure_matrix_entries(
         add(pa, pb, c);
         add(pb, pa, c);
     }
+}
+
+/// What M_b needs of free-surface edge `s` at positions `x`: τ and h_n = l^e of the edge's
+/// element, and the edge's length.
+fn surface_edge_terms(s: &SurfaceEdge, x: &[Vec2], geo: &StepGeometry) -> (f64, f64, f64) {
+    let el = s.element as usize;
+    let len = (x[s.b as usize] - x[s.a as usize]).norm();
+    (geo.tau[el], geo.triangles[el].length, len)
 }
 
 /// The free surface by fluid body ([`Mesh::bodies`], through fluid nodes), with the weights of
@@ -243,11 +249,10 @@ impl SurfaceBodies {
             }
         }
         for s in &mesh.free_surface {
-            let el = s.element as usize;
-            let c = body[el];
+            let c = body[s.element as usize];
             out.body_of_edge.push(c);
-            let (tau, hn) = (geo.tau[el], geo.triangles[el].length);
-            let len = (x[s.b as usize] - x[s.a as usize]).norm();
+            // M_b's row sum at either end: 3 × (2τ/h_n) len/6.
+            let (tau, hn, len) = surface_edge_terms(s, x, geo);
             let half = tau / hn * len;
             let list = &mut out.weights[c];
             list.push((dofs.pressure[s.a as usize] as usize, half));

@@ -161,18 +161,6 @@ impl Mesh {
     pub fn volume(&self, x: &[Vec2]) -> f64 {
         self.elements.iter().map(|e| signed_area(x, e)).sum()
     }
-
-    /// Lumped nodal volumes Σ_e V^e/3 at positions `x`, for `n` nodes (0 outside the mesh), m².
-    pub fn nodal_volumes(&self, x: &[Vec2], n: usize) -> Vec<f64> {
-        let mut v = vec![0.0; n];
-        for e in &self.elements {
-            let third = signed_area(x, e) / 3.0;
-            for &i in e {
-                v[i as usize] += third;
-            }
-        }
-        v
-    }
 }
 
 /// Signed area of triangle `e` at positions `x` (positive when counter-clockwise).
