@@ -207,11 +207,17 @@ fn run_inner(
             )?;
             output_seconds += t0.elapsed().as_secs_f64();
             let at_end = solver.t >= t_end * (1.0 - 1e-12);
+            let in_step_frames = scene
+                .time
+                .step_frames
+                .is_some_and(|[t0, t1]| (t0..=t1).contains(&solver.t));
             if solver.t >= next_frame * (1.0 - 1e-12) || (at_end && interval == 0.0) {
                 output_seconds += write_frame(&solver, &mut frames)?;
                 while next_frame <= solver.t * (1.0 + 1e-12) {
                     next_frame += interval;
                 }
+            } else if in_step_frames {
+                output_seconds += write_frame(&solver, &mut frames)?;
             }
             if progress {
                 let mut lock = stdout.lock();

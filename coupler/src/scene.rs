@@ -61,6 +61,11 @@ pub struct TimeConfig {
     /// is the fluid's.)
     #[serde(default)]
     pub step: Option<f64>,
+    /// `[t0, t1]`: also write a fluid VTK frame after every step that ends in this window, s.
+    /// Unlike `output_interval`, the steps are not shortened for them, so the run is the one
+    /// without these frames (to look at an event of a run as it happened).
+    #[serde(default)]
+    pub step_frames: Option<[f64; 2]>,
 }
 
 impl Scene {
@@ -151,6 +156,11 @@ impl Scene {
         if let Some(step) = self.time.step {
             fluid::config::positive("time.step", step)?;
         }
+        if let Some([t0, t1]) = self.time.step_frames {
+            if !(t0.is_finite() && t1.is_finite() && 0.0 <= t0 && t0 <= t1) {
+                bail!("invalid scene field `time.step_frames`: must be [t0, t1] with 0 ≤ t0 ≤ t1, got [{t0}, {t1}]");
+            }
+        }
         match (&self.fluid, &self.particles) {
             (None, None) => {
                 bail!("invalid scene: there is neither a `[fluid]` nor a `[particles]` table")
@@ -174,6 +184,9 @@ impl Scene {
                     bail!("invalid scene: `walls` and `probes` are fluid fields; a particle-only scene uses `[[particles.walls]]` and `[[particles.probes]]`");
                 }
             }
+        }
+        for (i, probe) in self.probes.iter().enumerate() {
+            probe.validate(i)?;
         }
         let mut names = std::collections::HashSet::new();
         for (i, name) in self.probe_names().iter().enumerate() {

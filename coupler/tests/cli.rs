@@ -97,6 +97,14 @@ fn bad_scenes_give_one_clear_error_naming_the_field_and_write_nothing() {
             TANK.replace("[fluid.solver]", "[fluid.solver]\nscheme = \"staggered\""),
             "fluid.solver.volume_neutral_surface",
         ),
+        (
+            "negative front depth",
+            TANK.replace(
+                "point = [0.5, 0.0]",
+                "point = [0.5, 0.0]\n[[probes]]\nname = \"front\"\nkind = \"front_x\"\nmin_depth = -0.01",
+            ),
+            "probes[1].min_depth",
+        ),
         ("missing file", String::new(), "cannot read scene file"),
     ];
     for (what, text, field) in cases {

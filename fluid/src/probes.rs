@@ -4,6 +4,7 @@
 //! (connected through shared fluid nodes; wall nodes do not connect) with the largest area, so
 //! that a detached droplet does not count as the front.
 
+use crate::error::FluidError;
 use crate::mesh::{signed_area, Mesh};
 use crate::nodes::{Nodes, Vec2};
 use serde::{Deserialize, Serialize};
@@ -20,13 +21,19 @@ pub enum FluidProbe {
         /// [x, y] in m.
         point: [f64; 2],
     },
-    /// Largest x of the main fluid body, minus `origin` (m): the surge front.
+    /// Largest x of the main fluid body, minus `origin` (m): the surge front. With
+    /// `min_depth` > 0, the largest x at which the main body is at least that thick on the
+    /// vertical line (the summed length of its chords there), so that a tongue thinner than
+    /// `min_depth` does not count.
     FrontX {
         /// Column name.
         name: String,
         /// x of the reference (e.g. the back wall), m.
         #[serde(default)]
         origin: f64,
+        /// Thickness the front must have, m (0: the body's last node).
+        #[serde(default)]
+        min_depth: f64,
     },
     /// Highest point of the main fluid body on the vertical line at `x`, minus `origin` (m).
     SurfaceHeight {
@@ -61,6 +68,11 @@ impl FluidProbe {
         match self {
             FluidProbe::Pressure { point, .. } => {
                 pressure_at(nodes, mesh, Vec2::new(point[0], point[1]))
+            }
+            FluidProbe::FrontX {
+                origin, min_depth, ..
+            } if *min_depth > 0.0 => {
+                front_with_depth(nodes, mesh, &main_body(nodes, mesh), *min_depth) - origin
             }
             FluidProbe::FrontX { origin, .. } => {
                 let body = main_body(nodes, mesh);
@@ -103,21 +115,97 @@ pub fn pressure_at(nodes: &Nodes, mesh: &Mesh, p: Vec2) -> f64 {
     f64::NAN
 }
 
+impl FluidProbe {
+    /// Checks the fields that parse but make no sense; the error names the field
+    /// (`probes[index].…`).
+    pub fn validate(&self, index: usize) -> Result<(), FluidError> {
+        if let FluidProbe::FrontX { min_depth, .. } = self {
+            if !(min_depth.is_finite() && *min_depth >= 0.0) {
+                return Err(FluidError::InvalidField {
+                    field: format!("probes[{index}].min_depth"),
+                    reason: format!("must be a non-negative length, got {min_depth}"),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Largest x at which the elements `body` are together at least `min_depth` thick on the
+/// vertical line (NaN if nowhere).
+///
+/// The thickness, the summed chord length, is linear in x between consecutive node abscissae
+/// and may jump at one (a vertical face). So at each abscissa, from the right, it takes the
+/// limit from the right (elements reaching to its right) and from the left, and interpolates
+/// the crossing on the interval where the thickness first reaches `min_depth`. Only elements
+/// spanning the current abscissa are summed, so a front near the body's end costs a few
+/// elements.
+fn front_with_depth(nodes: &Nodes, mesh: &Mesh, body: &[usize], min_depth: f64) -> f64 {
+    let xs = |e: usize| {
+        let mut xs = mesh.elements[e].map(|i| nodes.x[i as usize].x);
+        xs.sort_by(f64::total_cmp);
+        xs
+    };
+    let mut by_right: Vec<([f64; 3], usize)> = body.iter().map(|&e| (xs(e), e)).collect();
+    by_right.sort_by(|a, b| b.0[2].total_cmp(&a.0[2]).then(a.1.cmp(&b.1)));
+    let mut abscissae: Vec<f64> = by_right.iter().flat_map(|&(x, _)| x).collect();
+    abscissae.sort_by(|a, b| b.total_cmp(a));
+    abscissae.dedup();
+    let (mut active, mut next) = (Vec::<usize>::new(), 0);
+    // The abscissa to the right and the thickness just left of it.
+    let mut previous: Option<(f64, f64)> = None;
+    for &x in &abscissae {
+        while next < by_right.len() && by_right[next].0[2] >= x {
+            active.push(next);
+            next += 1;
+        }
+        active.retain(|&k| by_right[k].0[0] <= x);
+        let (mut from_left, mut from_right) = (0.0, 0.0);
+        for &k in &active {
+            let ([lo, _, hi], e) = by_right[k];
+            if let Some((y0, y1)) = vertical_extent(nodes, &mesh.elements[e], x) {
+                if lo < x {
+                    from_left += y1 - y0;
+                }
+                if x < hi {
+                    from_right += y1 - y0;
+                }
+            }
+        }
+        if let Some((xp, tp)) = previous {
+            if from_right >= min_depth {
+                return x + (from_right - min_depth) / (from_right - tp) * (xp - x);
+            }
+        }
+        if from_left >= min_depth {
+            return x;
+        }
+        previous = Some((x, from_left));
+    }
+    f64::NAN
+}
+
 /// Highest y at which the vertical line at `x` meets triangle `e`.
 fn highest_on_vertical(nodes: &Nodes, e: &[u32; 3], x: f64) -> Option<f64> {
-    let mut best: Option<f64> = None;
+    vertical_extent(nodes, e, x).map(|(_, hi)| hi)
+}
+
+/// Lowest and highest y at which the vertical line at `x` meets triangle `e`.
+fn vertical_extent(nodes: &Nodes, e: &[u32; 3], x: f64) -> Option<(f64, f64)> {
+    let mut best: Option<(f64, f64)> = None;
     for k in 0..3 {
         let (a, b) = (nodes.x[e[k] as usize], nodes.x[e[(k + 1) % 3] as usize]);
         let (lo, hi) = if a.x <= b.x { (a, b) } else { (b, a) };
         if x < lo.x || x > hi.x {
             continue;
         }
-        let y = if hi.x == lo.x {
-            lo.y.max(hi.y)
+        let (y0, y1) = if hi.x == lo.x {
+            (lo.y.min(hi.y), lo.y.max(hi.y))
         } else {
-            lo.y + (x - lo.x) / (hi.x - lo.x) * (hi.y - lo.y)
+            let y = lo.y + (x - lo.x) / (hi.x - lo.x) * (hi.y - lo.y);
+            (y, y)
         };
-        best = Some(best.map_or(y, |b: f64| b.max(y)));
+        best = Some(best.map_or((y0, y1), |(b0, b1)| (b0.min(y0), b1.max(y1))));
     }
     best
 }
@@ -137,4 +225,93 @@ pub fn main_body(nodes: &Nodes, mesh: &Mesh) -> Vec<usize> {
         .max_by(|&a, &b| area[a].total_cmp(&area[b]).then(b.cmp(&a)))
         .unwrap();
     (0..body.len()).filter(|&e| body[e] == root).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nodes::NodeKind;
+
+    /// A wedge of fluid 0.5 (1 − x) deep over 0 ≤ x ≤ 1, meshed as a strip of four columns,
+    /// plus a drop ahead of it at x = 1.5; its thickness is exactly 0.5 (1 − x).
+    fn wedge() -> (Nodes, Mesh) {
+        let mut nodes = Nodes::default();
+        let zero = Vec2::zeros();
+        for k in 0..=4 {
+            let x = 0.25 * k as f64;
+            nodes.push(Vec2::new(x, 0.0), zero, 0.0, NodeKind::Fluid);
+            if k < 4 {
+                nodes.push(Vec2::new(x, 0.5 * (1.0 - x)), zero, 0.0, NodeKind::Fluid);
+            }
+        }
+        // Bottom node of column k: 2k; top node: 2k + 1 (k < 4); the tip (x = 1) is node 8.
+        let mut elements = Vec::new();
+        for k in 0..3u32 {
+            let (b0, t0, b1, t1) = (2 * k, 2 * k + 1, 2 * k + 2, 2 * k + 3);
+            elements.push([b0, b1, t1]);
+            elements.push([b0, t1, t0]);
+        }
+        elements.push([6, 8, 7]);
+        for (x, y) in [(1.5, 0.0), (1.6, 0.0), (1.5, 0.1)] {
+            nodes.push(Vec2::new(x, y), zero, 0.0, NodeKind::Fluid);
+        }
+        elements.push([9, 10, 11]);
+        let mesh = Mesh::from_elements(&nodes, elements);
+        (nodes, mesh)
+    }
+
+    fn front(min_depth: f64) -> f64 {
+        let (nodes, mesh) = wedge();
+        FluidProbe::FrontX {
+            name: "front".into(),
+            origin: 0.0,
+            min_depth,
+        }
+        .evaluate(&nodes, &mesh)
+    }
+
+    #[test]
+    fn front_with_a_depth_is_where_the_body_reaches_that_thickness() {
+        // The drop ahead is not the main body, so it never counts.
+        assert_eq!(front(0.0), 1.0);
+        for (depth, x) in [(0.1, 0.8), (0.3, 0.4), (0.45, 0.1), (0.5, 0.0)] {
+            assert!(
+                (front(depth) - x).abs() < 1e-12,
+                "{depth}: {}",
+                front(depth)
+            );
+        }
+        assert!(front(0.6).is_nan());
+    }
+
+    #[test]
+    fn a_vertical_front_face_is_the_front_at_any_depth_below_its_height() {
+        let mut nodes = Nodes::default();
+        for (x, y) in [(0.0, 0.0), (1.0, 0.0), (1.0, 0.5), (0.0, 0.5)] {
+            nodes.push(Vec2::new(x, y), Vec2::zeros(), 0.0, NodeKind::Fluid);
+        }
+        let mesh = Mesh::from_elements(&nodes, vec![[0, 1, 2], [0, 2, 3]]);
+        let front = |min_depth| {
+            FluidProbe::FrontX {
+                name: "front".into(),
+                origin: 0.25,
+                min_depth,
+            }
+            .evaluate(&nodes, &mesh)
+        };
+        assert_eq!(front(0.3), 0.75);
+        assert_eq!(front(0.5), 0.75);
+        assert!(front(0.51).is_nan());
+    }
+
+    #[test]
+    fn a_negative_depth_is_an_error_naming_the_field() {
+        let p = FluidProbe::FrontX {
+            name: "front".into(),
+            origin: 0.0,
+            min_depth: -1.0,
+        };
+        let e = p.validate(3).unwrap_err().to_string();
+        assert!(e.contains("probes[3].min_depth"), "{e}");
+    }
 }

@@ -45,8 +45,14 @@ pub struct Curves {
 impl Curves {
     /// From a run's `series.csv` with columns `front_x` and `column_height`.
     pub fn from_series(s: &Series, setup: Setup) -> Result<Self> {
+        Self::from_series_with_front(s, setup, "front_x")
+    }
+
+    /// The same with the front read from column `front` (e.g. a `front_x` probe with a
+    /// `min_depth`).
+    pub fn from_series_with_front(s: &Series, setup: Setup, front: &str) -> Result<Self> {
         let t = s.column("t")?;
-        let front = s.column("front_x")?;
+        let front = s.column(front)?;
         let h = s.column("column_height")?;
         let (a, g) = (setup.a, setup.g);
         let mut t0 = vec![0.0];

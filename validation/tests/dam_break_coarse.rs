@@ -37,6 +37,7 @@ fn coarse_dam_break_front_mass_and_iterations() {
     let front = FluidProbe::FrontX {
         name: "front_x".into(),
         origin: 0.0,
+        min_depth: 0.0,
     };
     let height = FluidProbe::SurfaceHeight {
         name: "column_height".into(),

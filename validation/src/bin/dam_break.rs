@@ -2,6 +2,10 @@
 //!
 //! Usage: `cargo run --release -p validation --bin dam_break -- OUT_DIR [--a 0.146] [--g 9.81]`
 //! Writes `OUT_DIR/martin_moyce.json`, `OUT_DIR/front.png` and `OUT_DIR/height.png`.
+//!
+//! The errors are those of the front, `front_x` (the main body's last node); when the
+//! run also has the column `front_x_deep` (a `front_x` probe with a `min_depth`, as in
+//! `cases/dam_break.toml`), its errors are reported next to them and it is plotted too.
 
 use anyhow::Result;
 use clap::Parser;
@@ -9,6 +13,9 @@ use std::path::PathBuf;
 use validation::dam_break::{errors, Curves, Setup};
 use validation::plot::{lines, Curve};
 use validation::{read_reference, workspace_root, Series};
+
+/// The column of the deep front, when the scene has it.
+const DEEP: &str = "front_x_deep";
 
 #[derive(Parser)]
 struct Args {
@@ -25,55 +32,74 @@ struct Args {
 fn main() -> Result<()> {
     let args = Args::parse();
     let series = Series::read(&args.out.join("series.csv"))?;
-    let curves = Curves::from_series(
-        &series,
-        Setup {
-            a: args.a,
-            g: args.g,
-        },
-    )?;
+    let setup = Setup {
+        a: args.a,
+        g: args.g,
+    };
+    let curves = Curves::from_series(&series, setup)?;
     let reference = workspace_root().join("validation/reference");
     let e = errors(&curves, &reference)?;
+    let deep = if series.columns.iter().any(|c| c == DEEP) {
+        let c = Curves::from_series_with_front(&series, setup, DEEP)?;
+        let e = errors(&c, &reference)?;
+        Some((c, e))
+    } else {
+        None
+    };
+    let mut report = serde_json::json!({ "front_x": e });
+    if let Some((_, e)) = &deep {
+        report[DEEP] = serde_json::to_value(e)?;
+    }
     std::fs::write(
         args.out.join("martin_moyce.json"),
-        serde_json::to_string_pretty(&e)? + "\n",
+        serde_json::to_string_pretty(&report)? + "\n",
     )?;
-    println!("{}", serde_json::to_string_pretty(&e)?);
+    println!("{}", serde_json::to_string_pretty(&report)?);
 
     let front = read_reference(&reference.join("martin_moyce_1952_surge_front_a2.25in_n2eq2.csv"))?;
     let height =
         read_reference(&reference.join("martin_moyce_1952_residual_height_a2.25in_n2eq2.csv"))?;
-    let sim: Vec<(f64, f64)> = curves
-        .t_front
-        .iter()
-        .copied()
-        .zip(curves.z.iter().copied())
-        .filter(|p| p.0 <= 4.0)
-        .collect();
+    let front_curve = |c: &Curves| -> Vec<(f64, f64)> {
+        c.t_front
+            .iter()
+            .copied()
+            .zip(c.z.iter().copied())
+            .filter(|p| p.0 <= 4.0)
+            .collect()
+    };
+    let sim = front_curve(&curves);
     let shifted: Vec<(f64, f64)> = sim.iter().map(|&(t, z)| (t + e.best_shift, z)).collect();
     let shift_label = format!("PFEM shifted by {:.3} in T", e.best_shift);
+    let mut plotted = vec![
+        Curve {
+            label: "PFEM (front_x: last node of the main body)",
+            points: sim,
+            markers: false,
+        },
+        Curve {
+            label: &shift_label,
+            points: shifted,
+            markers: false,
+        },
+    ];
+    if let Some((c, _)) = &deep {
+        plotted.push(Curve {
+            label: "PFEM (front_x_deep: where the body is min_depth deep)",
+            points: front_curve(c),
+            markers: false,
+        });
+    }
+    plotted.push(Curve {
+        label: "Martin & Moyce (1952), Table 2",
+        points: front,
+        markers: true,
+    });
     lines(
         &args.out.join("front.png"),
         "Dam break: surge front",
         "T = t sqrt(2g/a)",
         "Z = x_front / a",
-        &[
-            Curve {
-                label: "PFEM",
-                points: sim,
-                markers: false,
-            },
-            Curve {
-                label: &shift_label,
-                points: shifted,
-                markers: false,
-            },
-            Curve {
-                label: "Martin & Moyce (1952), Table 2",
-                points: front,
-                markers: true,
-            },
-        ],
+        &plotted,
         false,
     )?;
     let hs: Vec<(f64, f64)> = curves

@@ -29,6 +29,11 @@ struct Args {
     /// Output folder.
     #[arg(long, default_value = "out/work_precision")]
     out: PathBuf,
+    /// Depths δ/a of the extra front measures: the largest x at which the main body is at
+    /// least δ thick (probe `front_x` with `min_depth`); Z(T = 2) and its order are reported
+    /// for each, next to the front (the body's last node).
+    #[arg(long, value_delimiter = ',', default_values_t = [0.025, 0.05, 0.1])]
+    front_depths: Vec<f64>,
     /// Reuse a run already in the output folder whose scene file is the same and whose
     /// summary says it completed (to resume a sweep, or to redo the table and plots only).
     #[arg(long)]
@@ -41,6 +46,8 @@ struct RunResult {
     summary: serde_json::Value,
     errors: validation::dam_break::Errors,
     z_at_t2: f64,
+    /// Z(T = 2) of the front at each of `--front-depths`.
+    z_at_t2_depth: Vec<f64>,
 }
 
 fn main() -> Result<()> {
@@ -56,12 +63,13 @@ fn main() -> Result<()> {
         for &cfl in &args.cfl {
             let name = format!("dam_break_n{n}_cfl{cfl}");
             let dir = args.out.join(&name);
-            let scene = scene_for(&base, &name, a / n, cfl, args.t_end)?;
+            let mut scene = scene_for(&base, &name, a / n, cfl, args.t_end)?;
+            add_depth_fronts(&mut scene, &args.front_depths, a)?;
             let scene_path = args.out.join(format!("{name}.toml"));
             let text = toml::to_string(&scene)?;
             if args.reuse && completed_with(&dir, &scene_path, &text) {
                 eprintln!("reusing {name}");
-                results.push(evaluate(&dir, n, cfl, a, &root)?);
+                results.push(evaluate(&dir, n, cfl, a, &root, &args.front_depths)?);
                 continue;
             }
             std::fs::write(&scene_path, &text)?;
@@ -75,12 +83,21 @@ fn main() -> Result<()> {
                 eprintln!("{name} failed ({status}); skipped");
                 continue;
             }
-            results.push(evaluate(&dir, n, cfl, a, &root)?);
+            results.push(evaluate(&dir, n, cfl, a, &root, &args.front_depths)?);
         }
     }
-    write_csv(&args.out.join("work_precision.csv"), &results)?;
+    write_csv(
+        &args.out.join("work_precision.csv"),
+        &results,
+        &args.front_depths,
+    )?;
     plot(&args.out, &results)?;
-    report_order(&results);
+    report_order("front Z (last node)", &results, &|r| r.z_at_t2);
+    for (k, d) in args.front_depths.iter().enumerate() {
+        report_order(&format!("front Z at depth {d} a"), &results, &|r| {
+            r.z_at_t2_depth[k]
+        });
+    }
     Ok(())
 }
 
@@ -128,36 +145,81 @@ fn scene_for(base: &toml::Table, name: &str, h: f64, cfl: f64, t_end: f64) -> Re
     Ok(s)
 }
 
-fn evaluate(dir: &Path, n: f64, cfl: f64, a: f64, root: &Path) -> Result<RunResult> {
+/// Column name of the front at depth `d` (in units of a).
+fn depth_column(d: f64) -> String {
+    format!("front_x_depth_{d}a")
+}
+
+/// Adds a `front_x` probe with `min_depth = d a` for each `d`.
+fn add_depth_fronts(scene: &mut toml::Table, depths: &[f64], a: f64) -> Result<()> {
+    let probes = scene
+        .get_mut("probes")
+        .and_then(|p| p.as_array_mut())
+        .context("[[probes]]")?;
+    for &d in depths {
+        let mut t = toml::Table::new();
+        t.insert("name".into(), depth_column(d).into());
+        t.insert("kind".into(), "front_x".into());
+        t.insert("min_depth".into(), (d * a).into());
+        probes.push(toml::Value::Table(t));
+    }
+    Ok(())
+}
+
+fn evaluate(
+    dir: &Path,
+    n: f64,
+    cfl: f64,
+    a: f64,
+    root: &Path,
+    depths: &[f64],
+) -> Result<RunResult> {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json"))?)?;
     let series = Series::read(&dir.join("series.csv"))?;
     let curves = Curves::from_series(&series, Setup { a, g: 9.81 })?;
     let errors = errors(&curves, &root.join("validation/reference"))?;
     let z_at_t2 = interpolate(&curves.t_front, &curves.z, 2.0).unwrap_or(f64::NAN);
+    let z_at_t2_depth = depths
+        .iter()
+        .map(|&d| {
+            let c =
+                Curves::from_series_with_front(&series, Setup { a, g: 9.81 }, &depth_column(d))?;
+            Ok(interpolate(&c.t_front, &c.z, 2.0).unwrap_or(f64::NAN))
+        })
+        .collect::<Result<Vec<f64>>>()?;
     Ok(RunResult {
         n,
         cfl,
         summary,
         errors,
         z_at_t2,
+        z_at_t2_depth,
     })
 }
 
-fn write_csv(path: &Path, results: &[RunResult]) -> Result<()> {
-    let mut s = String::from("n,cfl,steps,wall_seconds,us_per_step_per_node,remesh_s,assemble_s,solve_s,output_s,newton_mean,front_rms_unshifted,front_rms_shifted,best_shift,front_max_rel_error,front_speed_rel_error,volume_max_conservation_error,volume_max_remesh_jump,z_at_T2\n");
+fn write_csv(path: &Path, results: &[RunResult], depths: &[f64]) -> Result<()> {
+    let mut s = String::from("n,cfl,steps,wall_seconds,us_per_step_per_node,remesh_s,assemble_s,solve_s,output_s,newton_mean,front_rms_unshifted,front_rms_shifted,best_shift,front_max_rel_error,front_speed_rel_error,volume_max_conservation_error,volume_max_remesh_jump,z_at_T2");
+    for d in depths {
+        s.push_str(&format!(",z_at_T2_depth_{d}a"));
+    }
+    s.push('\n');
     for r in results {
         let su = &r.summary;
         let ph = &su["phase_seconds"];
         let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
         s.push_str(&format!(
-            "{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.4},{:.4},{:.3},{:.4},{:.4},{:.5},{:.5},{:.4}\n",
+            "{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.4},{:.4},{:.3},{:.4},{:.4},{:.5},{:.5},{:.4}",
             r.n, r.cfl, su["steps"], f(&su["wall_seconds"]), f(&su["microseconds_per_step_per_node"]),
             f(&ph["remesh"]), f(&ph["assemble"]), f(&ph["solve"]), f(&ph["output"]), f(&su["newton_iterations"]["mean"]),
             r.errors.rms_unshifted, r.errors.rms_shifted, r.errors.best_shift, r.errors.max_relative_front_error,
             r.errors.front_speed_relative_error, f(&su["fluid_volume"]["max_conservation_error"]),
             f(&su["fluid_volume"]["max_remesh_relative_change"]), r.z_at_t2
         ));
+        for z in &r.z_at_t2_depth {
+            s.push_str(&format!(",{z:.4}"));
+        }
+        s.push('\n');
     }
     std::fs::write(path, &s)?;
     print!("{s}");
@@ -219,25 +281,24 @@ fn plot(out: &Path, results: &[RunResult]) -> Result<()> {
     Ok(())
 }
 
-/// Observed order of Z(T = 2) from successive halvings, for each time-step factor:
-/// p = log2(|Z_h − Z_h/2| / |Z_h/2 − Z_h/4|).
-fn report_order(results: &[RunResult]) {
+/// Observed order of a front measure Z(T = 2) from successive halvings, for each time-step
+/// factor and for the mean over the factors: p = log2(|Z_h − Z_h/2| / |Z_h/2 − Z_h/4|). The
+/// mean is printed with the spread (sample standard deviation) over the factors: the front's
+/// tip attaches and detaches from run to run, and the mean shows whether the resolutions differ
+/// by more than that.
+fn report_order(label: &str, results: &[RunResult], z_of: &dyn Fn(&RunResult) -> f64) {
     let mut cfls: Vec<f64> = results.iter().map(|r| r.cfl).collect();
     cfls.sort_by(f64::total_cmp);
     cfls.dedup();
-    for cfl in cfls {
-        let mut z: Vec<(f64, f64)> = results
-            .iter()
-            .filter(|r| r.cfl == cfl)
-            .map(|r| (r.n, r.z_at_t2))
-            .collect();
-        z.sort_by(|a, b| a.0.total_cmp(&b.0));
-        println!("front Z at T = 2 (cfl {cfl}): {z:?}");
+    let mut ns: Vec<f64> = results.iter().map(|r| r.n).collect();
+    ns.sort_by(f64::total_cmp);
+    ns.dedup();
+    let order = |z: &[(f64, f64)]| {
         for w in z.windows(3) {
             let (d1, d2) = ((w[1].1 - w[0].1).abs(), (w[2].1 - w[1].1).abs());
             let monotone = (w[1].1 - w[0].1) * (w[2].1 - w[1].1) > 0.0;
             println!(
-                "observed order from n = {}, {}, {}: {:.2}{}",
+                "  observed order from n = {}, {}, {}: {:.2}{}",
                 w[0].0,
                 w[1].0,
                 w[2].0,
@@ -249,5 +310,36 @@ fn report_order(results: &[RunResult]) {
                 }
             );
         }
+    };
+    for &cfl in &cfls {
+        let mut z: Vec<(f64, f64)> = results
+            .iter()
+            .filter(|r| r.cfl == cfl)
+            .map(|r| (r.n, z_of(r)))
+            .collect();
+        z.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let shown: Vec<String> = z.iter().map(|(n, z)| format!("a/{n} {z:.3}")).collect();
+        println!("{label} at T = 2, cfl {cfl}: {}", shown.join(", "));
+        order(&z);
+    }
+    if cfls.len() > 1 {
+        let mut means = Vec::new();
+        let mut shown = Vec::new();
+        for &n in &ns {
+            let z: Vec<f64> = results.iter().filter(|r| r.n == n).map(z_of).collect();
+            let m = z.iter().sum::<f64>() / z.len() as f64;
+            let sd = if z.len() > 1 {
+                (z.iter().map(|z| (z - m).powi(2)).sum::<f64>() / (z.len() - 1) as f64).sqrt()
+            } else {
+                f64::NAN
+            };
+            means.push((n, m));
+            shown.push(format!("a/{n} {m:.3} ± {sd:.3} ({} runs)", z.len()));
+        }
+        println!(
+            "{label} at T = 2, mean over the factors: {}",
+            shown.join(", ")
+        );
+        order(&means);
     }
 }
