@@ -176,6 +176,30 @@ fn a_run_writes_the_output_contract_and_is_reproducible() {
 }
 
 #[test]
+fn step_frames_add_frames_without_changing_the_run() {
+    let dir = temp_dir("step_frames");
+    let (ok, err, out) = run_scene(&dir, TANK);
+    assert!(ok, "{err}");
+    let plain = std::fs::read(out.join("series.csv")).unwrap();
+    // Steps of 0.02 s: the window holds the steps ending at 0.04, 0.06 and 0.08 s, none on a
+    // multiple of 0.03, so a step shortened for a frame would show in the series.
+    let with = TANK.replace("end = 0.2", "end = 0.2\nstep_frames = [0.03, 0.09]");
+    let (ok, err, out) = run_scene(&dir, &with);
+    assert!(ok, "{err}");
+    assert!(
+        std::fs::read(out.join("series.csv")).unwrap() == plain,
+        "step frames must not change the run"
+    );
+    let pvd = std::fs::read_to_string(out.join("fluid.pvd")).unwrap();
+    // Frames at 0, 0.1 and 0.2 s from output_interval, and three steps in the window.
+    assert_eq!(pvd.matches("<DataSet").count(), 6, "{pvd}");
+    assert!(out.join("vtk/fluid_00005.vtu").exists());
+    let bad = TANK.replace("end = 0.2", "end = 0.2\nstep_frames = [0.09, 0.03]");
+    let (ok, err, _) = run_scene(&dir, &bad);
+    assert!(!ok && err.contains("time.step_frames"), "{err}");
+}
+
+#[test]
 fn killing_the_fluid_process_is_reported_and_leaves_readable_output() {
     let dir = temp_dir("kill");
     let k = kill_worker_after(&dir, &TANK.replace("end = 0.2", "end = 1000.0"), "fluid", 3);
