@@ -39,6 +39,12 @@ fn coarse_dam_break_front_mass_and_iterations() {
         origin: 0.0,
         min_depth: 0.0,
     };
+    // The front where the body is a/10 deep, as `cases/dam_break.toml` records it.
+    let deep = FluidProbe::FrontX {
+        name: "front_x_deep".into(),
+        origin: 0.0,
+        min_depth: 0.1 * a,
+    };
     let height = FluidProbe::SurfaceHeight {
         name: "column_height".into(),
         x: 0.5 * a / n,
@@ -65,17 +71,26 @@ fn coarse_dam_break_front_mass_and_iterations() {
             s.t,
             front.evaluate(&s.nodes, &s.mesh),
             height.evaluate(&s.nodes, &s.mesh),
+            deep.evaluate(&s.nodes, &s.mesh),
         ]);
     }
     its.sort_unstable();
     let median = its[its.len() / 2];
     let series = Series {
-        columns: vec!["t".into(), "front_x".into(), "column_height".into()],
+        columns: vec![
+            "t".into(),
+            "front_x".into(),
+            "column_height".into(),
+            "front_x_deep".into(),
+        ],
         rows,
     };
     let curves = Curves::from_series(&series, Setup { a, g: 9.81 }).unwrap();
     let e = errors(&curves, &workspace_root().join("validation/reference")).unwrap();
-    println!("a/20: median iterations {median}, max volume change {max_dv:.4}, {e:#?}");
+    let deep_curves =
+        Curves::from_series_with_front(&series, Setup { a, g: 9.81 }, "front_x_deep").unwrap();
+    let e_deep = errors(&deep_curves, &workspace_root().join("validation/reference")).unwrap();
+    println!("a/20: median iterations {median}, max volume change {max_dv:.4}, {e:#?}, a/10 deep: {e_deep:#?}");
     // Issue: median ≤ 4 Newton iterations.
     assert!(median <= 4);
     // The issue's figures are for the default resolution (a/40); at a/20 the front runs ahead
@@ -92,6 +107,16 @@ fn coarse_dam_break_front_mass_and_iterations() {
     // figure.
     assert!(e.max_relative_front_error < 0.30);
     assert!(e.rms_shifted < 0.15 && e.best_shift < 0.4);
+    // Without the one-node film ahead of the front (validation/README.md, "Two fronts"), the
+    // front a/10 deep stays within 15.4% of the experiment at every point in five a/20 runs of
+    // the coupler (time-step factors 0.9-1.1; front_x 31-32%), 16.1% in this loop's step
+    // sequence (front_x 21%); bound for this resolution.
+    assert!(
+        e_deep.max_relative_front_error < 0.2,
+        "front a/10 deep: largest error {}",
+        e_deep.max_relative_front_error
+    );
+    assert!(e_deep.mean_relative_front_error < e.mean_relative_front_error);
     // Mass: the issue's bound (< 1%, for the default resolution) holds at a/20 too (measured
     // 0.06%; 0.80% with Box 1's free-surface term as printed, `volume_neutral_surface = false`).
     assert!(max_dv < 0.01, "volume change {max_dv}");
