@@ -12,6 +12,7 @@ use crate::particle_link::{ParticleLink, ParticleSide};
 use crate::scene::Scene;
 use anyhow::{Context, Result};
 use fluid::nodes::Vec2;
+use fluid::probes::FluidProbe;
 use fluid::solver::StepReport;
 use fluid::FluidSolver;
 use std::io::Write;
@@ -185,11 +186,7 @@ fn run_inner(
             ns.max_isolated = ns.max_isolated.max(r.isolated);
 
             let t0 = Instant::now();
-            let mut probes: Vec<f64> = scene
-                .probes
-                .iter()
-                .map(|p| p.evaluate(&solver.nodes, &solver.mesh))
-                .collect();
+            let mut probes = FluidProbe::evaluate_all(&scene.probes, &solver.nodes, &solver.mesh);
             let particle_ke = link.as_ref().map_or(0.0, |l| l.kinetic_energy);
             if let Some(l) = &link {
                 probes.extend_from_slice(&l.probes);

@@ -65,6 +65,20 @@ impl FluidProbe {
 
     /// The probe's value for the current state.
     pub fn evaluate(&self, nodes: &Nodes, mesh: &Mesh) -> f64 {
+        self.value(nodes, mesh, &mut None)
+    }
+
+    /// The values of `probes` for the current state, finding the main body once for all.
+    pub fn evaluate_all(probes: &[FluidProbe], nodes: &Nodes, mesh: &Mesh) -> Vec<f64> {
+        let mut body = None;
+        probes
+            .iter()
+            .map(|p| p.value(nodes, mesh, &mut body))
+            .collect()
+    }
+
+    /// The value, with the main body taken from `body` or found and kept there.
+    fn value(&self, nodes: &Nodes, mesh: &Mesh, body: &mut Option<Vec<usize>>) -> f64 {
         match self {
             FluidProbe::Pressure { point, .. } => {
                 pressure_at(nodes, mesh, Vec2::new(point[0], point[1]))
@@ -72,11 +86,12 @@ impl FluidProbe {
             FluidProbe::FrontX {
                 origin, min_depth, ..
             } if *min_depth > 0.0 => {
-                front_with_depth(nodes, mesh, &main_body(nodes, mesh), *min_depth) - origin
+                front_with_depth(nodes, mesh, cached_main_body(body, nodes, mesh), *min_depth)
+                    - origin
             }
             FluidProbe::FrontX { origin, .. } => {
-                let body = main_body(nodes, mesh);
-                body.iter()
+                cached_main_body(body, nodes, mesh)
+                    .iter()
                     .flat_map(|&e| mesh.elements[e].iter())
                     .filter(|&&i| nodes.is_fluid(i as usize))
                     .map(|&i| nodes.x[i as usize].x)
@@ -84,8 +99,8 @@ impl FluidProbe {
                     - origin
             }
             FluidProbe::SurfaceHeight { x, origin, .. } => {
-                let body = main_body(nodes, mesh);
-                body.iter()
+                cached_main_body(body, nodes, mesh)
+                    .iter()
                     .filter_map(|&e| highest_on_vertical(nodes, &mesh.elements[e], *x))
                     .fold(f64::NAN, f64::max)
                     - origin
@@ -137,32 +152,69 @@ impl FluidProbe {
 /// The thickness, the summed chord length, is linear in x between consecutive node abscissae
 /// and may jump at one (a vertical face). So at each abscissa, from the right, it takes the
 /// limit from the right (elements reaching to its right) and from the left, and interpolates
-/// the crossing on the interval where the thickness first reaches `min_depth`. Only elements
-/// spanning the current abscissa are summed, so a front near the body's end costs a few
-/// elements.
+/// the crossing on the interval where the thickness first reaches `min_depth`. The scan looks at
+/// the elements reaching into a window at the body's right end first, and doubles the window
+/// until the crossing is in it, so a front near the end costs a pass over the body and a few
+/// elements sorted.
 fn front_with_depth(nodes: &Nodes, mesh: &Mesh, body: &[usize], min_depth: f64) -> f64 {
     let xs = |e: usize| {
         let mut xs = mesh.elements[e].map(|i| nodes.x[i as usize].x);
         xs.sort_by(f64::total_cmp);
         xs
     };
-    let mut by_right: Vec<([f64; 3], usize)> = body.iter().map(|&e| (xs(e), e)).collect();
-    by_right.sort_by(|a, b| b.0[2].total_cmp(&a.0[2]).then(a.1.cmp(&b.1)));
-    let mut abscissae: Vec<f64> = by_right.iter().flat_map(|&(x, _)| x).collect();
+    let spans: Vec<([f64; 3], usize)> = body.iter().map(|&e| (xs(e), e)).collect();
+    let right = spans
+        .iter()
+        .map(|s| s.0[2])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let left = spans.iter().map(|s| s.0[0]).fold(f64::INFINITY, f64::min);
+    if spans.is_empty() {
+        return f64::NAN;
+    }
+    let mut width = (right - left) / 32.0;
+    loop {
+        let cut = right - width;
+        let window: Vec<([f64; 3], usize)> =
+            spans.iter().copied().filter(|s| s.0[2] >= cut).collect();
+        if let Some(x) = depth_crossing(nodes, mesh, window, cut, min_depth) {
+            return x;
+        }
+        if cut <= left {
+            return f64::NAN;
+        }
+        width *= 2.0;
+    }
+}
+
+/// The crossing of [`front_with_depth`] at or right of `cut`, scanning the elements `window`
+/// (their sorted vertex abscissae and index), which must hold every element reaching `cut`.
+fn depth_crossing(
+    nodes: &Nodes,
+    mesh: &Mesh,
+    mut window: Vec<([f64; 3], usize)>,
+    cut: f64,
+    min_depth: f64,
+) -> Option<f64> {
+    window.sort_by(|a, b| b.0[2].total_cmp(&a.0[2]).then(a.1.cmp(&b.1)));
+    let mut abscissae: Vec<f64> = window
+        .iter()
+        .flat_map(|&(x, _)| x)
+        .filter(|&x| x >= cut)
+        .collect();
     abscissae.sort_by(|a, b| b.total_cmp(a));
     abscissae.dedup();
     let (mut active, mut next) = (Vec::<usize>::new(), 0);
     // The abscissa to the right and the thickness just left of it.
     let mut previous: Option<(f64, f64)> = None;
     for &x in &abscissae {
-        while next < by_right.len() && by_right[next].0[2] >= x {
+        while next < window.len() && window[next].0[2] >= x {
             active.push(next);
             next += 1;
         }
-        active.retain(|&k| by_right[k].0[0] <= x);
+        active.retain(|&k| window[k].0[0] <= x);
         let (mut from_left, mut from_right) = (0.0, 0.0);
         for &k in &active {
-            let ([lo, _, hi], e) = by_right[k];
+            let ([lo, _, hi], e) = window[k];
             if let Some((y0, y1)) = vertical_extent(nodes, &mesh.elements[e], x) {
                 if lo < x {
                     from_left += y1 - y0;
@@ -174,15 +226,15 @@ fn front_with_depth(nodes: &Nodes, mesh: &Mesh, body: &[usize], min_depth: f64) 
         }
         if let Some((xp, tp)) = previous {
             if from_right >= min_depth {
-                return x + (from_right - min_depth) / (from_right - tp) * (xp - x);
+                return Some(x + (from_right - min_depth) / (from_right - tp) * (xp - x));
             }
         }
         if from_left >= min_depth {
-            return x;
+            return Some(x);
         }
         previous = Some((x, from_left));
     }
-    f64::NAN
+    None
 }
 
 /// Highest y at which the vertical line at `x` meets triangle `e`.
@@ -208,6 +260,15 @@ fn vertical_extent(nodes: &Nodes, e: &[u32; 3], x: f64) -> Option<(f64, f64)> {
         best = Some(best.map_or((y0, y1), |(b0, b1)| (b0.min(y0), b1.max(y1))));
     }
     best
+}
+
+/// The main body kept in `body`, found first if it is not there yet.
+fn cached_main_body<'a>(
+    body: &'a mut Option<Vec<usize>>,
+    nodes: &Nodes,
+    mesh: &Mesh,
+) -> &'a [usize] {
+    body.get_or_insert_with(|| main_body(nodes, mesh))
 }
 
 /// Elements of the largest connected fluid body ([`Mesh::bodies`]).
@@ -282,6 +343,59 @@ mod tests {
             );
         }
         assert!(front(0.6).is_nan());
+    }
+
+    #[test]
+    fn front_with_a_depth_matches_the_column_heights_of_a_long_strip() {
+        // 200 columns 0.01 apart with tops from a fixed pseudo-random sequence, ending in a tip.
+        let mut tops: Vec<f64> = Vec::new();
+        let mut state: u64 = 12345;
+        for _ in 0..200 {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            tops.push(0.05 + 0.3 * ((state >> 11) as f64 / (1u64 << 53) as f64));
+        }
+        tops.push(0.0);
+        let mut nodes = Nodes::default();
+        for (k, &top) in tops.iter().enumerate() {
+            let x = 0.01 * k as f64;
+            nodes.push(Vec2::new(x, 0.0), Vec2::zeros(), 0.0, NodeKind::Fluid);
+            nodes.push(Vec2::new(x, top), Vec2::zeros(), 0.0, NodeKind::Fluid);
+        }
+        let mut elements = Vec::new();
+        for k in 0..200u32 {
+            let (b0, t0, b1, t1) = (2 * k, 2 * k + 1, 2 * k + 2, 2 * k + 3);
+            elements.push([b0, b1, t1]);
+            if k < 199 {
+                elements.push([b0, t1, t0]);
+            } else {
+                elements.push([b0, b1, t0]);
+            }
+        }
+        // The last column: the top node 401 coincides with the tip's bottom node; drop it.
+        elements.retain(|e| !e.contains(&401));
+        let mesh = Mesh::from_elements(&nodes, elements);
+        for depth in [0.01, 0.1, 0.2, 0.3, 0.34] {
+            // Expected: the largest x where the piecewise linear top reaches the depth.
+            let mut expected = f64::NAN;
+            for k in (0..200).rev() {
+                let (h0, h1) = (tops[k], if k == 199 { 0.0 } else { tops[k + 1] });
+                if h1 >= depth {
+                    expected = 0.01 * (k + 1) as f64;
+                    break;
+                }
+                if h0 >= depth {
+                    expected = 0.01 * (k as f64 + (h0 - depth) / (h0 - h1));
+                    break;
+                }
+            }
+            let got = FluidProbe::FrontX {
+                name: "front".into(),
+                origin: 0.0,
+                min_depth: depth,
+            }
+            .evaluate(&nodes, &mesh);
+            assert!((got - expected).abs() < 1e-12, "{depth}: {got} vs {expected}");
+        }
     }
 
     #[test]
