@@ -293,8 +293,8 @@ fn run_inner(
             summary.set_probe(p.name(), *v);
         }
     }
-    for p in &scene.probes {
-        let v = p.evaluate(&solver.nodes, &solver.mesh);
+    let values = FluidProbe::evaluate_all(&scene.probes, &solver.nodes, &solver.mesh);
+    for (p, v) in scene.probes.iter().zip(values) {
         summary.set_probe(p.name().to_string(), v);
     }
     summary.wall_seconds = started.elapsed().as_secs_f64();

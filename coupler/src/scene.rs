@@ -160,6 +160,9 @@ impl Scene {
             if !(t0.is_finite() && t1.is_finite() && 0.0 <= t0 && t0 <= t1) {
                 bail!("invalid scene field `time.step_frames`: must be [t0, t1] with 0 ≤ t0 ≤ t1, got [{t0}, {t1}]");
             }
+            if self.fluid.is_none() {
+                bail!("invalid scene field `time.step_frames`: writes fluid frames, and the scene has no `[fluid]`");
+            }
         }
         match (&self.fluid, &self.particles) {
             (None, None) => {

@@ -197,6 +197,12 @@ fn step_frames_add_frames_without_changing_the_run() {
     let bad = TANK.replace("end = 0.2", "end = 0.2\nstep_frames = [0.09, 0.03]");
     let (ok, err, _) = run_scene(&dir, &bad);
     assert!(!ok && err.contains("time.step_frames"), "{err}");
+    // A particle-only scene has no fluid frames to write.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/bounce.toml");
+    let bounce = std::fs::read_to_string(path).unwrap();
+    let dry = bounce.replacen("[time]", "[time]\nstep_frames = [0.0, 0.01]", 1);
+    let (ok, err, _) = run_scene(&dir, &dry);
+    assert!(!ok && err.contains("time.step_frames"), "{err}");
 }
 
 #[test]

@@ -21,10 +21,11 @@ pub enum FluidProbe {
         /// [x, y] in m.
         point: [f64; 2],
     },
-    /// Largest x of the main fluid body, minus `origin` (m): the surge front. With
+    /// Largest x of a fluid node of the main body, minus `origin` (m): the surge front. With
     /// `min_depth` > 0, the largest x at which the main body is at least that thick on the
-    /// vertical line (the summed length of its chords there), so that a tongue thinner than
-    /// `min_depth` does not count.
+    /// vertical line (the summed length of its chords there: an overhanging tongue adds to the
+    /// layer under it), so that a film thinner than `min_depth` does not count; never beyond
+    /// the last fluid node.
     FrontX {
         /// Column name.
         name: String,
@@ -63,6 +64,20 @@ impl FluidProbe {
         }
     }
 
+    /// Checks the fields that parse but make no sense; the error names the field
+    /// (`probes[index].…`).
+    pub fn validate(&self, index: usize) -> Result<(), FluidError> {
+        if let FluidProbe::FrontX { min_depth, .. } = self {
+            if !(min_depth.is_finite() && *min_depth >= 0.0) {
+                return Err(FluidError::InvalidField {
+                    field: format!("probes[{index}].min_depth"),
+                    reason: format!("must be a non-negative length, got {min_depth}"),
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// The probe's value for the current state.
     pub fn evaluate(&self, nodes: &Nodes, mesh: &Mesh) -> f64 {
         self.value(nodes, mesh, &mut None)
@@ -85,18 +100,28 @@ impl FluidProbe {
             }
             FluidProbe::FrontX {
                 origin, min_depth, ..
-            } if *min_depth > 0.0 => {
-                front_with_depth(nodes, mesh, cached_main_body(body, nodes, mesh), *min_depth)
-                    - origin
-            }
-            FluidProbe::FrontX { origin, .. } => {
-                cached_main_body(body, nodes, mesh)
+            } => {
+                let main = cached_main_body(body, nodes, mesh);
+                let last_node = main
                     .iter()
                     .flat_map(|&e| mesh.elements[e].iter())
                     .filter(|&&i| nodes.is_fluid(i as usize))
                     .map(|&i| nodes.x[i as usize].x)
-                    .fold(f64::NAN, f64::max)
-                    - origin
+                    .fold(f64::NAN, f64::max);
+                // A front of some depth is never ahead of the last fluid node, although a
+                // film triangle over a wall edge reaches its wall node beyond it.
+                let front = if *min_depth > 0.0 {
+                    // (Not f64::min, which would turn "nowhere that deep", NaN, into the node.)
+                    let deep = front_with_depth(nodes, mesh, main, *min_depth);
+                    if deep > last_node {
+                        last_node
+                    } else {
+                        deep
+                    }
+                } else {
+                    last_node
+                };
+                front - origin
             }
             FluidProbe::SurfaceHeight { x, origin, .. } => {
                 cached_main_body(body, nodes, mesh)
@@ -130,22 +155,6 @@ pub fn pressure_at(nodes: &Nodes, mesh: &Mesh, p: Vec2) -> f64 {
     f64::NAN
 }
 
-impl FluidProbe {
-    /// Checks the fields that parse but make no sense; the error names the field
-    /// (`probes[index].…`).
-    pub fn validate(&self, index: usize) -> Result<(), FluidError> {
-        if let FluidProbe::FrontX { min_depth, .. } = self {
-            if !(min_depth.is_finite() && *min_depth >= 0.0) {
-                return Err(FluidError::InvalidField {
-                    field: format!("probes[{index}].min_depth"),
-                    reason: format!("must be a non-negative length, got {min_depth}"),
-                });
-            }
-        }
-        Ok(())
-    }
-}
-
 /// Largest x at which the elements `body` are together at least `min_depth` thick on the
 /// vertical line (NaN if nowhere).
 ///
@@ -162,15 +171,15 @@ fn front_with_depth(nodes: &Nodes, mesh: &Mesh, body: &[usize], min_depth: f64) 
         xs.sort_by(f64::total_cmp);
         xs
     };
+    if body.is_empty() {
+        return f64::NAN;
+    }
     let spans: Vec<([f64; 3], usize)> = body.iter().map(|&e| (xs(e), e)).collect();
     let right = spans
         .iter()
         .map(|s| s.0[2])
         .fold(f64::NEG_INFINITY, f64::max);
     let left = spans.iter().map(|s| s.0[0]).fold(f64::INFINITY, f64::min);
-    if spans.is_empty() {
-        return f64::NAN;
-    }
     let mut width = (right - left) / 32.0;
     loop {
         let cut = right - width;
@@ -351,7 +360,9 @@ mod tests {
         let mut tops: Vec<f64> = Vec::new();
         let mut state: u64 = 12345;
         for _ in 0..200 {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             tops.push(0.05 + 0.3 * ((state >> 11) as f64 / (1u64 << 53) as f64));
         }
         tops.push(0.0);
@@ -394,7 +405,10 @@ mod tests {
                 min_depth: depth,
             }
             .evaluate(&nodes, &mesh);
-            assert!((got - expected).abs() < 1e-12, "{depth}: {got} vs {expected}");
+            assert!(
+                (got - expected).abs() < 1e-12,
+                "{depth}: {got} vs {expected}"
+            );
         }
     }
 
@@ -416,6 +430,34 @@ mod tests {
         assert_eq!(front(0.3), 0.75);
         assert_eq!(front(0.5), 0.75);
         assert!(front(0.51).is_nan());
+    }
+
+    #[test]
+    fn a_film_triangle_over_a_wall_edge_does_not_put_the_front_past_its_fluid_node() {
+        let mut nodes = Nodes::default();
+        for (x, y, kind) in [
+            (0.0, 0.0, NodeKind::Wall(0)),
+            (1.0, 0.0, NodeKind::Wall(0)),
+            (2.0, 0.0, NodeKind::Wall(0)),
+            (0.0, 0.5, NodeKind::Fluid),
+            (1.0, 0.5, NodeKind::Fluid),
+        ] {
+            nodes.push(Vec2::new(x, y), Vec2::zeros(), 0.0, kind);
+        }
+        // The last triangle reaches the wall node at x = 2 beyond the last fluid node (x = 1).
+        let mesh = Mesh::from_elements(&nodes, vec![[0, 1, 4], [0, 4, 3], [1, 2, 4]]);
+        let front = |min_depth| {
+            FluidProbe::FrontX {
+                name: "front".into(),
+                origin: 0.0,
+                min_depth,
+            }
+            .evaluate(&nodes, &mesh)
+        };
+        assert_eq!(front(0.0), 1.0);
+        assert_eq!(front(1e-9), 1.0);
+        assert_eq!(front(0.5), 1.0);
+        assert!(front(0.6).is_nan());
     }
 
     #[test]

@@ -4,7 +4,8 @@
 //!
 //! Usage (the coupler must be built first):
 //! `cargo build --release && cargo run --release -p validation --bin work_precision -- \
-//!     [--resolutions 20,40,80] [--cfl 1,0.5] [--t-end 0.4] [--out out/work_precision]`
+//!     [--resolutions 20,40,80] [--cfl 1,0.5] [--t-end 0.4] [--front-depths 0.025,0.05,0.1] \
+//!     [--out out/work_precision] [--reuse]`
 //! Writes `work_precision.csv`, `work_precision_front.png` and `work_precision_volume.png`.
 
 use anyhow::{Context, Result};
@@ -52,6 +53,15 @@ struct RunResult {
 
 fn main() -> Result<()> {
     let args = Args::parse();
+    let mut depths = args.front_depths.clone();
+    depths.sort_by(f64::total_cmp);
+    depths.dedup();
+    if depths.len() != args.front_depths.len() || depths.iter().any(|d| !(*d > 0.0)) {
+        anyhow::bail!(
+            "--front-depths must be distinct positive numbers, got {:?}",
+            args.front_depths
+        );
+    }
     let a = 0.146;
     let root = workspace_root();
     let coupler = validation::coupler_binary()?;
