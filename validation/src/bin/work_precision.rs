@@ -56,7 +56,7 @@ fn main() -> Result<()> {
     let mut depths = args.front_depths.clone();
     depths.sort_by(f64::total_cmp);
     depths.dedup();
-    if depths.len() != args.front_depths.len() || depths.iter().any(|d| !(*d > 0.0)) {
+    if depths.len() != args.front_depths.len() || depths.iter().any(|d| d.is_nan() || *d <= 0.0) {
         anyhow::bail!(
             "--front-depths must be distinct positive numbers, got {:?}",
             args.front_depths
