@@ -1,6 +1,6 @@
 //! Coupled fluid–particle scenes through the coupler: the settling disc against the drag
 //! correlation, two processes over shared memory against one process over channels (bit for
-//! bit), and killing either process mid-run.
+//! bit), killing either process mid-run, and the Newton iterations of the default scene.
 
 mod common;
 
@@ -183,4 +183,36 @@ fn a_light_disc_rises_and_floats_at_the_free_surface() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["unconverged_steps"], 0);
+}
+
+/// The default scene (200 discs falling into water): issue 4's Newton target (median ≤ 5 per
+/// step, measured 5, mean 5.04), every step converged, and the water's own volume ∫ n_f dV
+/// held to issue 2's 1% at every step (measured largest 0.77%).
+#[test]
+fn particles_into_water_converges_within_the_coupling_target() {
+    let dir = temp_dir("into_water");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/particles_into_water.toml");
+    let (ok, err, out) = run(&dir, &std::fs::read_to_string(path).unwrap(), &[]);
+    assert!(ok, "{err}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "completed");
+    let newton = &summary["newton_iterations"];
+    println!(
+        "particles_into_water: Newton median {}, mean {:.2}; water volume largest change {:.3}%",
+        newton["median"],
+        newton["mean"].as_f64().unwrap(),
+        100.0
+            * summary["water_volume"]["max_relative_change"]
+                .as_f64()
+                .unwrap()
+    );
+    assert!(newton["median"].as_f64().unwrap() <= 5.0);
+    assert_eq!(summary["unconverged_steps"], 0);
+    assert!(
+        summary["water_volume"]["max_relative_change"]
+            .as_f64()
+            .unwrap()
+            < 0.01
+    );
 }

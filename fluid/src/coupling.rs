@@ -374,7 +374,8 @@ pub struct ParticleSample {
     pub volume: f64,
     /// Drag force F^d on the particle (fluid → particle), N/m, averaged over the step.
     pub drag: Vec2,
-    /// Drag coefficient |F^d| / |slip|, N s/m², averaged over the step.
+    /// Derivative of that mean drag with respect to the fluid velocity held over the step,
+    /// N s/m² (the particle side's [`Nodes::drag_points`] entry; 0 for no tangent).
     pub beta: f64,
 }
 
@@ -455,7 +456,7 @@ pub struct Distribution {
 /// (Eq. 18, with Step 7's sign), each particle shared among the nodes of the element where it
 /// reads the fluid ([`Surface::seen_from`]) by the shape functions, with the part of its volume
 /// below the free surface. `hints` holds each particle's element of the last call (see
-/// [`Locator::locate_near`]).
+/// [`Locator::locate_near`]). [`Nodes::drag_points`] gets each particle's drag tangent.
 ///
 /// n_f stays at or above `min_fraction`: where particles crowd into the small volume of a
 /// free-surface node (a cloud entering the water), Eq. 2 on the mesh's resolution gives
@@ -476,9 +477,9 @@ pub fn particles_to_nodes(
     let n = nodes.len();
     let mut solid = vec![0.0; n];
     let mut drag = vec![Vec2::zeros(); n];
-    let mut beta = vec![0.0; n];
     let mut outside = 0;
     let mut limited = 0;
+    nodes.drag_points.clear();
     for (p, hint) in particles.iter().zip(hints.iter_mut()) {
         let located = locator.locate_near(nodes, mesh, p.x, hint);
         let radius = (p.volume / std::f64::consts::PI).sqrt();
@@ -493,7 +494,13 @@ pub fn particles_to_nodes(
                     let j = mesh.elements[s.element][k] as usize;
                     solid[j] += s.weights[k] * wet;
                     drag[j] += p.drag * s.weights[k];
-                    beta[j] += p.beta * s.weights[k];
+                }
+                if p.beta > 0.0 {
+                    nodes.drag_points.push(crate::nodes::DragPoint {
+                        element: s.element as u32,
+                        weights: s.weights,
+                        beta: p.beta,
+                    });
                 }
             }
             None => outside += 1,
@@ -515,11 +522,9 @@ pub fn particles_to_nodes(
             }
             nodes.n_f[j] = n_f;
             nodes.f_pf[j] = -drag[j] / volumes[j];
-            nodes.drag_tangent[j] = beta[j] / volumes[j];
         } else {
             nodes.n_f[j] = 1.0;
             nodes.f_pf[j] = Vec2::zeros();
-            nodes.drag_tangent[j] = 0.0;
         }
     }
     Ok(Distribution { outside, limited })

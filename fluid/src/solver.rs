@@ -597,6 +597,8 @@ impl FluidSolver {
             changes.skipped = true;
             return changes;
         }
+        // Its element indices are those of the mesh about to be replaced.
+        self.nodes.drag_points.clear();
         // The volume control keeps the volume of mesh and drops at the new positions, less what
         // left the container, and prefers the old mesh's triangles (renumbered past the removed
         // nodes).
@@ -733,9 +735,21 @@ impl FluidSolver {
         let params = self.cfg.solver;
         let dofs = DofMap::new(&self.nodes, &self.mesh);
         let geo = StepGeometry::new(&self.scratch.x_old, &self.mesh, &mat, dt);
+        // n_f, f^pf and the drag tangent at tⁿ on this step's mesh, from the committed
+        // particles: before the matrix, which holds the tangent.
+        coupling.predict(
+            crate::coupling::Iteration {
+                step: self.steps,
+                k: 0,
+                t: self.t,
+                dt,
+            },
+            &mut self.nodes,
+            &self.mesh,
+        )?;
         let mut factors = self.iteration_matrices(&dofs, &geo, dt)?;
-        // The drag tangent the matrix was built with (see `Nodes::drag_tangent`).
-        let mut tangent_used: f64 = self.nodes.drag_tangent.iter().sum();
+        // The drag tangent the matrix was built with (see `Nodes::drag_points`).
+        let mut tangent_used = drag_tangent_total(&self.nodes);
 
         // Initialize: ⁿ⁺¹(x, v, p)¹ = ⁿ(x, v, p); walls move with their prescribed velocity.
         let n = self.nodes.len();
@@ -758,27 +772,17 @@ impl FluidSolver {
             .filter(|&i| has_p(i))
             .map(|i| self.scratch.p_old[i].powi(2)));
 
-        coupling.predict(
-            crate::coupling::Iteration {
-                step: self.steps,
-                k: 0,
-                t: self.t,
-                dt,
-            },
-            &mut self.nodes,
-            &self.mesh,
-        )?;
         let mut converged = false;
         let mut k = 0;
         while k < params.max_iterations {
             k += 1;
             self.scratch.v_prev.clone_from(&self.nodes.v);
             self.scratch.p_prev.clone_from(&self.nodes.p);
-            // With particles, the drag tangent of the matrix is that of the previous step. When
-            // the particles' drag has changed a lot since (a cloud entering the water) the
-            // iteration converges slowly; after a few iterations, refactor once with the
-            // current tangent. The converged step does not depend on it.
-            let tangent_now: f64 = self.nodes.drag_tangent.iter().sum();
+            // With particles, the drag tangent of the matrix is that of the committed particles
+            // at tⁿ. When the particles' drag has changed a lot since (a cloud entering the
+            // water) the iteration converges slowly; after a few iterations, refactor once with
+            // the current tangent. The converged step does not depend on it.
+            let tangent_now = drag_tangent_total(&self.nodes);
             if k == TANGENT_REFRESH_ITERATION
                 && (tangent_now - tangent_used).abs() > 0.1 * tangent_used.max(tangent_now)
             {
@@ -953,11 +957,8 @@ impl FluidSolver {
                 let n = dofs.n_velocity + dofs.n_pressure;
                 let (mesh, sc) = (&self.mesh, &mut self.scratch);
                 let nodes = &self.nodes;
-                let drag = nodes
-                    .drag_tangent
-                    .iter()
-                    .any(|&b| b != 0.0)
-                    .then_some((&nodes.drag_tangent[..], &nodes.n_f[..]));
+                let drag = (!nodes.drag_points.is_empty())
+                    .then_some((&nodes.drag_points[..], &nodes.n_f[..]));
                 let fill = |out: &mut dyn MatrixBuilder| {
                     out.reset(n);
                     assembly::coupled_matrix_entries(
@@ -1289,6 +1290,11 @@ impl FluidSolver {
         }
         nodes.n_f_old.clone_from(&nodes.n_f);
     }
+}
+
+/// Σ β of the particles' drag tangent.
+fn drag_tangent_total(nodes: &Nodes) -> f64 {
+    nodes.drag_points.iter().map(|p| p.beta).sum()
 }
 
 /// The Newton iteration at which a coupled step whose drag tangent has changed by more than 10%

@@ -8,7 +8,7 @@
 use super::element::Simplex;
 use crate::linear::LowerTriplets;
 use crate::mesh::{Mesh, SurfaceEdge};
-use crate::nodes::{Nodes, Vec2};
+use crate::nodes::{DragPoint, Nodes, Vec2};
 
 /// A 3-node triangle.
 pub type Triangle = Simplex<2, 3>;
@@ -320,24 +320,31 @@ pub fn coupled_matrix_entries(
     dt: f64,
     pressure_scale: f64,
     free_surface_terms: bool,
-    drag: Option<(&[f64], &[f64])>,
+    drag: Option<(&[DragPoint], &[f64])>,
     mut add: impl FnMut(usize, usize, f64),
 ) {
     let nv = dofs.n_velocity;
     velocity_matrix_entries(mesh, geo, dofs, mat, dt, 0.0, &mut add);
-    // With particles: −∂(f^pf/n_f)/∂v_f = β/n_f per unit volume, lumped on the diagonal. It
-    // changes the iteration matrix only, not the residual, so the converged step is the same.
-    if let Some((beta, n_f)) = drag {
-        for (e, t) in mesh.elements.iter().zip(&geo.triangles) {
-            for &i in e {
-                let ri = dofs.velocity[i as usize];
-                let b = beta[i as usize];
-                if ri == NONE || b == 0.0 {
-                    continue;
+    // With particles: −∂(f^pf/n_f)/∂v_f, each particle's β N_a N_b / n_f between the nodes of
+    // the element where it reads the fluid (see `DragPoint`), with n_f at the particle so that
+    // the block stays symmetric positive semi-definite. It changes the iteration matrix only,
+    // not the residual, so the converged step is the same.
+    if let Some((points, n_f)) = drag {
+        for pt in points {
+            let e = mesh.elements[pt.element as usize];
+            let w = pt.weights;
+            let nf: f64 = (0..3).map(|k| w[k] * n_f[e[k] as usize]).sum();
+            let rows = e.map(|i| dofs.velocity[i as usize]);
+            for a in 0..3 {
+                for b in 0..3 {
+                    if rows[a] == NONE || rows[b] == NONE {
+                        continue;
+                    }
+                    let value = pt.beta * w[a] * w[b] / nf;
+                    let (ra, rb) = (rows[a] as usize, rows[b] as usize);
+                    add(ra, rb, value);
+                    add(ra + 1, rb + 1, value);
                 }
-                let w = t.volume / 3.0 * b / n_f[i as usize];
-                add(ri as usize, ri as usize, w);
-                add(ri as usize + 1, ri as usize + 1, w);
             }
         }
     }
@@ -607,5 +614,95 @@ pub fn pressure_rhs(
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nodes::NodeKind;
+    use std::collections::BTreeMap;
+
+    /// The drag tangent that [`coupled_matrix_entries`] adds for one particle is β N_a N_b / n_f
+    /// between the velocity unknowns of its element's nodes: symmetric, with the lumped nodal β
+    /// as row sums, and it maps a velocity change δu to β δu(x_p) N_a / n_f, the change of the
+    /// drag the particle gives node a.
+    #[test]
+    fn the_drag_tangent_is_the_consistent_particle_term() {
+        let mut nodes = Nodes::default();
+        for (x, y) in [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)] {
+            nodes.push(Vec2::new(x, y), Vec2::zeros(), 0.0, NodeKind::Fluid);
+        }
+        let mesh = Mesh::from_elements(&nodes, vec![[0, 1, 2], [0, 2, 3]]);
+        let dofs = DofMap::new(&nodes, &mesh);
+        let mat = Material {
+            density: 1000.0,
+            viscosity: 1e-3,
+            bulk_modulus: 2.2e9,
+        };
+        let dt = 1e-3;
+        let geo = StepGeometry::new(&nodes.x, &mesh, &mat, dt);
+        let n_f = [0.7, 0.8, 0.9, 1.0];
+        let point = DragPoint {
+            element: 1,
+            weights: [0.2, 0.3, 0.5],
+            beta: 4.0,
+        };
+        let entries = |drag: Option<(&[DragPoint], &[f64])>| {
+            let mut m = BTreeMap::new();
+            coupled_matrix_entries(
+                &mesh,
+                &nodes.x,
+                &geo,
+                &dofs,
+                &mat,
+                dt,
+                1.0,
+                false,
+                drag,
+                |r, c, v| *m.entry((r, c)).or_insert(0.0) += v,
+            );
+            m
+        };
+        // The tangent is read as a difference of entries of size ρ V / Δt: compare to 1e-9.
+        let tol = 1e-9;
+        let without = entries(None);
+        let with = entries(Some((&[point], &n_f[..])));
+        let mut tangent = BTreeMap::new();
+        for (k, v) in &with {
+            let d = v - without.get(k).copied().unwrap_or(0.0);
+            if d != 0.0 {
+                tangent.insert(*k, d);
+            }
+        }
+        let e = mesh.elements[1].map(|i| i as usize);
+        let nf_p: f64 = (0..3).map(|k| point.weights[k] * n_f[e[k]]).sum();
+        // A velocity change δu at the nodes of the element, x and y components.
+        let du = [
+            Vec2::new(0.3, -1.0),
+            Vec2::new(-0.2, 0.5),
+            Vec2::new(1.1, 0.4),
+        ];
+        let du_p: Vec2 = (0..3).map(|k| du[k] * point.weights[k]).sum();
+        for a in 0..3 {
+            let ra = dofs.velocity[e[a]] as usize;
+            let mut row_sum = 0.0;
+            let mut applied = Vec2::zeros();
+            for b in 0..3 {
+                let rb = dofs.velocity[e[b]] as usize;
+                let t = tangent.get(&(ra, rb)).copied().unwrap_or(0.0);
+                assert!((t - tangent[&(rb, ra)]).abs() < tol, "symmetric");
+                assert!((t - tangent[&(ra + 1, rb + 1)]).abs() < tol, "same in y");
+                assert!(!tangent.contains_key(&(ra, rb + 1)), "no x–y coupling");
+                row_sum += t;
+                applied += du[b] * t;
+            }
+            let lumped = point.beta * point.weights[a] / nf_p;
+            assert!((row_sum - lumped).abs() < tol, "{row_sum} against {lumped}");
+            let expected = du_p * (point.beta * point.weights[a] / nf_p);
+            assert!((applied - expected).norm() < tol);
+        }
+        // Nothing outside the particle's element, nothing in the pressure rows.
+        assert_eq!(tangent.len(), 2 * 3 * 3);
     }
 }

@@ -182,14 +182,12 @@ pub fn insert_in_large_triangles(
         let nf_old = mean(&|i| nodes.n_f_old[i]);
         let nf_rate = mean(&|i| nodes.n_f_rate[i]);
         let f_pf = (nodes.f_pf[a] + nodes.f_pf[b] + nodes.f_pf[c]) / 3.0;
-        let beta = mean(&|i| nodes.drag_tangent[i]);
         nodes.push(g, v, p, crate::nodes::NodeKind::Fluid);
         let last = nodes.len() - 1;
         nodes.n_f[last] = nf;
         nodes.n_f_old[last] = nf_old;
         nodes.n_f_rate[last] = nf_rate;
         nodes.f_pf[last] = f_pf;
-        nodes.drag_tangent[last] = beta;
         changes.inserted += 1;
         added = true;
     }
