@@ -5,7 +5,7 @@
 //! Usage (the coupler must be built first):
 //! `cargo build --release && cargo run --release -p validation --bin work_precision -- \
 //!     [--resolutions 20,40,80] [--cfl 1,0.5] [--t-end 0.4] [--front-depths 0.025,0.05,0.1] \
-//!     [--out out/work_precision] [--reuse]`
+//!     [--out out/work_precision] [--reuse] [--viscosity 0.1]`
 //! Writes `work_precision.csv`, `work_precision_front.png` and `work_precision_volume.png`.
 
 use anyhow::{Context, Result};
@@ -39,6 +39,10 @@ struct Args {
     /// summary says it completed (to resume a sweep, or to redo the table and plots only).
     #[arg(long)]
     reuse: bool,
+    /// Dynamic viscosity μ, Pa s, in place of the scene's (water, 1e-3): the runs are named
+    /// with it. To see whether the tip converges once the floor's viscous layer is resolved.
+    #[arg(long)]
+    viscosity: Option<f64>,
 }
 
 struct RunResult {
@@ -53,6 +57,11 @@ struct RunResult {
 
 fn main() -> Result<()> {
     let args = Args::parse();
+    if let Some(mu) = args.viscosity {
+        if mu.is_nan() || mu <= 0.0 {
+            anyhow::bail!("--viscosity must be a positive number of Pa s, got {mu}");
+        }
+    }
     let mut depths = args.front_depths.clone();
     depths.sort_by(f64::total_cmp);
     depths.dedup();
@@ -71,10 +80,20 @@ fn main() -> Result<()> {
     let mut results = Vec::new();
     for &n in &args.resolutions {
         for &cfl in &args.cfl {
-            let name = format!("dam_break_n{n}_cfl{cfl}");
+            let name = match args.viscosity {
+                None => format!("dam_break_n{n}_cfl{cfl}"),
+                Some(mu) => format!("dam_break_n{n}_cfl{cfl}_mu{mu}"),
+            };
             let dir = args.out.join(&name);
             let mut scene = scene_for(&base, &name, a / n, cfl, args.t_end)?;
             add_depth_fronts(&mut scene, &args.front_depths, a)?;
+            if let Some(mu) = args.viscosity {
+                scene
+                    .get_mut("fluid")
+                    .and_then(|t| t.as_table_mut())
+                    .context("[fluid]")?
+                    .insert("viscosity".into(), mu.into());
+            }
             let scene_path = args.out.join(format!("{name}.toml"));
             let text = toml::to_string(&scene)?;
             if args.reuse && completed_with(&dir, &scene_path, &text) {
