@@ -2,7 +2,7 @@
 """How far a dam break's last node runs ahead of its deep front, how much it jumps, and how the
 floor slows the surge (numpy; frames are read with plot_front_tip.py, which needs matplotlib).
 
-Usage: front_lead.py RUN_DIR... [--window 1.5,2.5] [--profile 0.195] [--a 0.146]
+Usage: front_lead.py RUN_DIR... [--window 1.5,2.5] [--profile 0.195] [--plot OUT.png [--title TEXT]] [--a 0.146]
 
 Each RUN_DIR is a coupler output folder of the dam break whose series.csv has the probes
 `front_x` (the main body's last node) and `front_x_deep` (where the body is a/10 deep). Over the
@@ -18,6 +18,8 @@ With --profile t (s): the frame nearest t of every run; over the nodes within 0.
 deep front (the last fluid node more than a/10 above the floor), the mean horizontal velocity in
 bands of height above the floor, relative to that of the band 0.1 a to 0.2 a; the mean over the
 runs. Frames are those of the run's output (`time.output_interval`, or `time.step_frames`).
+
+With --plot OUT.png: front_x and front_x_deep of every run against T over the window.
 """
 import argparse
 import csv
@@ -32,13 +34,38 @@ from plot_front_tip import frames, read_vtu
 BANDS_MM = [0, 0.5, 1, 2, 3, 4, 6, 9, 14.6]
 
 
-def measures(run, window, a):
+def fronts(run, a):
+    """T, front_x / a and front_x_deep / a of every step of a run."""
     with open(f"{run}/series.csv") as f:
         rows = list(csv.DictReader(f))
     t_scale = math.sqrt(2 * 9.81 / a)
     T = np.array([float(r["t"]) for r in rows]) * t_scale
     front = np.array([float(r["front_x"]) for r in rows]) / a
     deep = np.array([float(r["front_x_deep"]) for r in rows]) / a
+    return T, front, deep
+
+
+def plot(runs, window, a, out, title):
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for k, run in enumerate(runs):
+        T, front, deep = fronts(run, a)
+        m = (T >= window[0]) & (T <= window[1])
+        line, = ax.plot(T[m], front[m], lw=0.9, label=run.rstrip("/").split("/")[-1])
+        ax.plot(T[m], deep[m], lw=0.9, ls="--", color=line.get_color(),
+                label="a/10 deep" if k == 0 else None)
+    ax.set_xlabel("T = t (2g/a)^1/2")
+    ax.set_ylabel("Z = x / a")
+    ax.legend(fontsize=7)
+    if title:
+        ax.set_title(title, fontsize=9)
+    plt.tight_layout()
+    plt.savefig(out, dpi=110)
+
+
+def measures(run, window, a):
+    T, front, deep = fronts(run, a)
     if T[-1] < window[1]:
         return None
     m = (T >= window[0]) & (T <= window[1])
@@ -71,6 +98,8 @@ def main():
     ap.add_argument("runs", nargs="+")
     ap.add_argument("--window", default="1.5,2.5")
     ap.add_argument("--profile", type=float, help="time t (s) of the velocity profile")
+    ap.add_argument("--plot", help="PNG of front_x and front_x_deep against T")
+    ap.add_argument("--title", help="title of the --plot figure")
     ap.add_argument("--a", type=float, default=0.146)
     args = ap.parse_args()
     if args.profile is not None:
@@ -85,6 +114,8 @@ def main():
             if not np.isnan(q)))
         return
     window = [float(w) for w in args.window.split(",")]
+    if args.plot:
+        plot(args.runs, window, args.a, args.plot, args.title)
     found = []
     for run in args.runs:
         m = measures(run, window, args.a)
