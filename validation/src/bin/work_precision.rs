@@ -85,15 +85,8 @@ fn main() -> Result<()> {
                 Some(mu) => format!("dam_break_n{n}_cfl{cfl}_mu{mu}"),
             };
             let dir = args.out.join(&name);
-            let mut scene = scene_for(&base, &name, a / n, cfl, args.t_end)?;
+            let mut scene = scene_for(&base, &name, a / n, cfl, args.t_end, args.viscosity)?;
             add_depth_fronts(&mut scene, &args.front_depths, a)?;
-            if let Some(mu) = args.viscosity {
-                scene
-                    .get_mut("fluid")
-                    .and_then(|t| t.as_table_mut())
-                    .context("[fluid]")?
-                    .insert("viscosity".into(), mu.into());
-            }
             let scene_path = args.out.join(format!("{name}.toml"));
             let text = toml::to_string(&scene)?;
             if args.reuse && completed_with(&dir, &scene_path, &text) {
@@ -140,7 +133,16 @@ fn completed_with(dir: &Path, scene_path: &Path, text: &str) -> bool {
     same_scene && completed
 }
 
-fn scene_for(base: &toml::Table, name: &str, h: f64, cfl: f64, t_end: f64) -> Result<toml::Table> {
+/// The base scene with spacing `h`, time-step factor `cfl`, end time `t_end` and, if given,
+/// viscosity `mu` in place of its own.
+fn scene_for(
+    base: &toml::Table,
+    name: &str,
+    h: f64,
+    cfl: f64,
+    t_end: f64,
+    mu: Option<f64>,
+) -> Result<toml::Table> {
     let mut s = base.clone();
     s.insert("name".into(), name.into());
     let time = s
@@ -154,6 +156,9 @@ fn scene_for(base: &toml::Table, name: &str, h: f64, cfl: f64, t_end: f64) -> Re
         .and_then(|t| t.as_table_mut())
         .context("[fluid]")?;
     fluid.insert("spacing".into(), h.into());
+    if let Some(mu) = mu {
+        fluid.insert("viscosity".into(), mu.into());
+    }
     let solver = fluid
         .entry("solver")
         .or_insert(toml::Value::Table(Default::default()))
