@@ -17,7 +17,7 @@
 //! all covered points is reported too.
 
 use crate::{interpolate, linear_fit, read_reference, Series};
-use anyhow::Result;
+use anyhow::{bail, Result};
 use serde::Serialize;
 use std::path::Path;
 
@@ -101,7 +101,13 @@ pub struct Errors {
     pub rms_height_alt: f64,
 }
 
+/// The window of T over which the front is compared (issue 2: 0.5 ≤ T ≤ 3).
+pub const FRONT_WINDOW: (f64, f64) = (0.5, 3.0);
+
 /// Computes the error measures against the reference tables in `reference_dir`.
+///
+/// The run must reach every experimental front point of [`FRONT_WINDOW`]: a shorter run is an
+/// error, not an RMS over the points it happens to reach (which would be zero for none).
 pub fn errors(c: &Curves, reference_dir: &Path) -> Result<Errors> {
     let front =
         read_reference(&reference_dir.join("martin_moyce_1952_surge_front_a2.25in_n2eq2.csv"))?;
@@ -110,8 +116,18 @@ pub fn errors(c: &Curves, reference_dir: &Path) -> Result<Errors> {
     let window: Vec<(f64, f64)> = front
         .iter()
         .copied()
-        .filter(|(t, _)| (0.5..=3.0).contains(t))
+        .filter(|(t, _)| (FRONT_WINDOW.0..=FRONT_WINDOW.1).contains(t))
         .collect();
+    let needed = window.last().map_or(FRONT_WINDOW.1, |p| p.0);
+    let reached = c.t_front.last().copied().unwrap_or(0.0);
+    if reached < needed {
+        bail!(
+            "the run ends at T = {reached:.3}; the comparison with Martin & Moyce needs it to \
+             reach T = {needed} (their last front point in {} <= T <= {})",
+            FRONT_WINDOW.0,
+            FRONT_WINDOW.1
+        );
+    }
     let rms = |shift: f64| -> f64 {
         let e: Vec<f64> = window
             .iter()
@@ -189,4 +205,36 @@ fn return_wave(c: &Curves) -> Option<f64> {
         }
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn reference() -> std::path::PathBuf {
+        crate::workspace_root().join("validation/reference")
+    }
+
+    /// A front that follows the experiment exactly has zero error and needs no shift; the
+    /// same front stopped at T = 2 is refused, not scored over the points it reaches.
+    #[test]
+    fn errors_need_the_whole_window() {
+        let front =
+            read_reference(&reference().join("martin_moyce_1952_surge_front_a2.25in_n2eq2.csv"))
+                .unwrap();
+        let curves = |until: f64| {
+            let pts: Vec<&(f64, f64)> = front.iter().filter(|p| p.0 <= until).collect();
+            Curves {
+                t_front: pts.iter().map(|p| p.0).collect(),
+                z: pts.iter().map(|p| p.1).collect(),
+                tau: vec![0.0, 1.0],
+                height: vec![1.0, 0.78],
+            }
+        };
+        let e = errors(&curves(10.0), &reference()).unwrap();
+        assert!(e.rms_unshifted < 1e-12 && e.best_shift == 0.0);
+        assert!(e.front_speed_relative_error.abs() < 1e-12);
+        let short = errors(&curves(2.0), &reference()).unwrap_err().to_string();
+        assert!(short.contains("T = 2.98"), "{short}");
+    }
 }

@@ -1,6 +1,6 @@
 //! PNG line plots (plotters).
 
-use anyhow::{anyhow, Result};
+use anyhow::{anyhow, bail, Result};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -15,6 +15,9 @@ pub struct Curve<'a> {
 }
 
 /// Draws the curves into a PNG with axis labels; `log` makes both axes logarithmic.
+///
+/// Points with a NaN or infinite coordinate are not drawn. With `log`, a point at or below zero
+/// is an error (a logarithmic axis cannot show it), and so is a plot with no point to draw.
 pub fn lines(
     path: &Path,
     title: &str,
@@ -23,8 +26,6 @@ pub fn lines(
     curves: &[Curve],
     log: bool,
 ) -> Result<()> {
-    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
     let all = curves
         .iter()
         .flat_map(|c| c.points.iter())
@@ -41,6 +42,17 @@ pub fn lines(
         y0 = y0.min(p.1);
         y1 = y1.max(p.1);
     }
+    if !(x0 <= x1 && y0 <= y1) {
+        bail!("{}: no finite point to plot", path.display());
+    }
+    if log && (x0 <= 0.0 || y0 <= 0.0) {
+        bail!(
+            "{}: a logarithmic axis cannot show the smallest value (x {x0}, y {y0})",
+            path.display()
+        );
+    }
+    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
     let colors = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
     macro_rules! draw {
         ($chart:expr) => {{
@@ -104,4 +116,29 @@ pub fn lines(
     }
     root.present().map_err(|e| anyhow!("{e:?}"))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A zero on a logarithmic axis is refused (plotters loops forever on it), and no file is
+    /// left behind; the same points draw on linear axes.
+    #[test]
+    fn log_axes_refuse_zero() {
+        let dir = std::env::temp_dir().join(format!("plot_test_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("zero.png");
+        let c = [Curve {
+            label: "run",
+            points: vec![(0.03, 0.0), (1.0, 0.5)],
+            markers: false,
+        }];
+        let e = lines(&path, "t", "x", "y", &c, true).unwrap_err();
+        assert!(e.to_string().contains("logarithmic"), "{e}");
+        assert!(!path.exists());
+        lines(&path, "t", "x", "y", &c, false).unwrap();
+        assert!(path.exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

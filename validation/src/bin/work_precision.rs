@@ -12,7 +12,7 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use validation::dam_break::{errors, Curves, Setup};
+use validation::dam_break::{errors, Curves, Setup, FRONT_WINDOW};
 use validation::plot::{lines, Curve};
 use validation::{interpolate, workspace_root, Series};
 
@@ -71,7 +71,18 @@ fn main() -> Result<()> {
             args.front_depths
         );
     }
-    let a = 0.146;
+    let a: f64 = 0.146;
+    // The front is compared over 0.5 <= T <= 3 and its convergence read at T = 2: a shorter
+    // run has nothing to report, so refuse it before running anything.
+    let t_needed = FRONT_WINDOW.1 / (2.0 * 9.81 / a).sqrt();
+    if args.t_end.is_nan() || args.t_end < t_needed {
+        anyhow::bail!(
+            "--t-end must reach T = {} of the Martin & Moyce comparison, t >= {t_needed:.4} s; \
+             got {}",
+            FRONT_WINDOW.1,
+            args.t_end
+        );
+    }
     let root = workspace_root();
     let coupler = validation::coupler_binary()?;
     std::fs::create_dir_all(&args.out)?;
