@@ -5,7 +5,7 @@
 //! Usage (the coupler must be built first):
 //! `cargo build --release && cargo run --release -p validation --bin work_precision -- \
 //!     [--resolutions 20,40,80] [--cfl 1,0.5] [--t-end 0.4] [--front-depths 0.025,0.05,0.1] \
-//!     [--out out/work_precision] [--reuse] [--viscosity 0.1]`
+//!     [--out out/work_precision] [--reuse] [--viscosity 0.1] [--alpha 1.3]`
 //! Writes `work_precision.csv`, `work_precision_front.png` and `work_precision_volume.png`.
 
 use anyhow::{Context, Result};
@@ -43,6 +43,10 @@ struct Args {
     /// with it. To see whether the tip converges once the floor's viscous layer is resolved.
     #[arg(long)]
     viscosity: Option<f64>,
+    /// Alpha-shape parameter α (`fluid.remesh.alpha`, in units of h) in place of the default
+    /// 1.2: the runs are named with it. To see how the tip's film depends on the remesh.
+    #[arg(long)]
+    alpha: Option<f64>,
 }
 
 struct RunResult {
@@ -91,12 +95,15 @@ fn main() -> Result<()> {
     let mut results = Vec::new();
     for &n in &args.resolutions {
         for &cfl in &args.cfl {
-            let name = match args.viscosity {
-                None => format!("dam_break_n{n}_cfl{cfl}"),
-                Some(mu) => format!("dam_break_n{n}_cfl{cfl}_mu{mu}"),
-            };
+            let mut name = format!("dam_break_n{n}_cfl{cfl}");
+            if let Some(mu) = args.viscosity {
+                name.push_str(&format!("_mu{mu}"));
+            }
+            if let Some(alpha) = args.alpha {
+                name.push_str(&format!("_alpha{alpha}"));
+            }
             let dir = args.out.join(&name);
-            let mut scene = scene_for(&base, &name, a / n, cfl, args.t_end, args.viscosity)?;
+            let mut scene = scene_for(&base, &name, a / n, cfl, args.t_end, &args)?;
             add_depth_fronts(&mut scene, &args.front_depths, a)?;
             let scene_path = args.out.join(format!("{name}.toml"));
             let text = toml::to_string(&scene)?;
@@ -145,14 +152,14 @@ fn completed_with(dir: &Path, scene_path: &Path, text: &str) -> bool {
 }
 
 /// The base scene with spacing `h`, time-step factor `cfl`, end time `t_end` and, if given,
-/// viscosity `mu` in place of its own.
+/// the viscosity and alpha-shape parameter of `args` in place of its own.
 fn scene_for(
     base: &toml::Table,
     name: &str,
     h: f64,
     cfl: f64,
     t_end: f64,
-    mu: Option<f64>,
+    args: &Args,
 ) -> Result<toml::Table> {
     let mut s = base.clone();
     s.insert("name".into(), name.into());
@@ -167,8 +174,16 @@ fn scene_for(
         .and_then(|t| t.as_table_mut())
         .context("[fluid]")?;
     fluid.insert("spacing".into(), h.into());
-    if let Some(mu) = mu {
+    if let Some(mu) = args.viscosity {
         fluid.insert("viscosity".into(), mu.into());
+    }
+    if let Some(alpha) = args.alpha {
+        fluid
+            .entry("remesh")
+            .or_insert(toml::Value::Table(Default::default()))
+            .as_table_mut()
+            .context("[fluid.remesh]")?
+            .insert("alpha".into(), alpha.into());
     }
     let solver = fluid
         .entry("solver")
