@@ -30,6 +30,13 @@ pub struct Setup {
     pub g: f64,
 }
 
+impl Setup {
+    /// √(2g/a), 1/s: T = t √(2g/a), the surge front's dimensionless time.
+    pub fn front_rate(&self) -> f64 {
+        (2.0 * self.g / self.a).sqrt()
+    }
+}
+
 /// Simulated curves in the experiment's variables.
 pub struct Curves {
     /// T = t √(2g/a).
@@ -55,6 +62,7 @@ impl Curves {
         let front = s.column(front)?;
         let h = s.column("column_height")?;
         let (a, g) = (setup.a, setup.g);
+        let rate = setup.front_rate();
         let mut t0 = vec![0.0];
         t0.extend(&t);
         let mut f0 = vec![a];
@@ -62,7 +70,7 @@ impl Curves {
         let mut h0 = vec![2.0 * a];
         h0.extend(&h);
         Ok(Curves {
-            t_front: t0.iter().map(|t| t * (2.0 * g / a).sqrt()).collect(),
+            t_front: t0.iter().map(|t| t * rate).collect(),
             z: f0.iter().map(|x| x / a).collect(),
             tau: t0.iter().map(|t| t * (g / a).sqrt()).collect(),
             height: h0.iter().map(|y| y / (2.0 * a)).collect(),

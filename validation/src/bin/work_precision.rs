@@ -75,10 +75,10 @@ fn main() -> Result<()> {
             args.front_depths
         );
     }
-    let a: f64 = 0.146;
+    let a = 0.146;
     // The front is compared over 0.5 <= T <= 3 and its convergence read at T = 2: a shorter
     // run has nothing to report, so refuse it before running anything.
-    let t_needed = FRONT_WINDOW.1 / (2.0 * 9.81 / a).sqrt();
+    let t_needed = FRONT_WINDOW.1 / Setup { a, g: 9.81 }.front_rate();
     if args.t_end.is_nan() || args.t_end < t_needed {
         anyhow::bail!(
             "--t-end must reach T = {} of the Martin & Moyce comparison, t >= {t_needed:.4} s; \
