@@ -6,7 +6,7 @@ mod common;
 use common::{assert_whole_rows, coupler, kill_worker_after};
 use std::path::{Path, PathBuf};
 
-fn temp_dir(name: &str) -> PathBuf {
+fn temp_dir(name: &str) -> common::TestDir {
     common::temp_dir("test", name)
 }
 

@@ -5,9 +5,9 @@
 mod common;
 
 use common::{assert_whole_rows, kill_worker_after, run_scene as run};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-fn temp_dir(name: &str) -> PathBuf {
+fn temp_dir(name: &str) -> common::TestDir {
     common::temp_dir("coupled", name)
 }
 

@@ -7,6 +7,8 @@
 //! closure F_d = f_d0 n_f^(−χ) then gives ½ ρ_f C_d 2r v_p² n_f^(−χ) = π r² n_f (ρ_p − ρ_f) g; the
 //! paper-literal one, f_d0 n_f^(−(χ+1)), has n_f² on the right.
 
+mod common;
+
 use particles::fluid_forces::{cd_cylinder, di_felice_chi};
 use std::path::Path;
 use std::process::Command;
@@ -41,11 +43,7 @@ fn settle(counts: usize, closure: &str) -> (f64, f64, serde_json::Value) {
             &format!("first = [{}, 0.03]", spacing / 2.0),
         )
         .replace("drag = \"consistent\"", &format!("drag = \"{closure}\""));
-    let dir = std::env::temp_dir().join(format!(
-        "coupler-hindered-{}-{counts}-{closure}",
-        std::process::id()
-    ));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("hindered", &format!("{counts}-{closure}"));
     std::fs::write(dir.join("scene.toml"), text).unwrap();
     let out = dir.join("out");
     let o = Command::new(env!("CARGO_BIN_EXE_coupler"))

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{run_scene, temp_dir};
+use common::{run_scene, temp_dir, TestDir};
 use std::path::{Path, PathBuf};
 
 /// (t, z_cm, kinetic energy).
@@ -26,9 +26,9 @@ fn z_and_ke(out: &Path) -> Vec<Row> {
         .collect()
 }
 
-/// `cases/<case>.toml` on the native backend, then on LIGGGHTS: their (t, z_cm, KE) rows and
-/// the LIGGGHTS run's output folder.
-fn on_both_backends(case: &str) -> (Vec<Row>, Vec<Row>, PathBuf) {
+/// `cases/<case>.toml` on the native backend, then on LIGGGHTS: their (t, z_cm, KE) rows, the
+/// LIGGGHTS run's output folder and the test folder holding it.
+fn on_both_backends(case: &str) -> (Vec<Row>, Vec<Row>, PathBuf, TestDir) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let text = std::fs::read_to_string(root.join(format!("cases/{case}.toml"))).unwrap();
     let dir = temp_dir("liggghts", case);
@@ -38,7 +38,7 @@ fn on_both_backends(case: &str) -> (Vec<Row>, Vec<Row>, PathBuf) {
     assert!(ok, "{err}");
     let (a, b) = (z_and_ke(&native), z_and_ke(&lig));
     assert_eq!(a.len(), b.len());
-    (a, b, lig)
+    (a, b, lig, dir)
 }
 
 /// The settling bed of the DEM issue (2,000 spheres, 0.5 s) on both backends: the centre of
@@ -49,7 +49,7 @@ fn on_both_backends(case: &str) -> (Vec<Row>, Vec<Row>, PathBuf) {
 #[test]
 fn settling_bed_agrees_across_backends_and_with_plain_liggghts() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let (a, b, lig) = on_both_backends("settling_bed");
+    let (a, b, lig, _dir) = on_both_backends("settling_bed");
     let mut worst = 0.0f64;
     for (p, q) in a.iter().zip(&b) {
         assert!((p.0 - q.0).abs() < 1e-12);
@@ -101,7 +101,7 @@ fn settling_bed_agrees_across_backends_and_with_plain_liggghts() {
 /// as the many-contact state drifts apart.
 #[test]
 fn discs_in_2d_agree_across_backends() {
-    let (a, b, _) = on_both_backends("discs_2d");
+    let (a, b, _, _dir) = on_both_backends("discs_2d");
     let mut worst = 0.0f64;
     for (p, q) in a.iter().zip(&b) {
         let dz = (q.1 / p.1 - 1.0).abs();

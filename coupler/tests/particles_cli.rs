@@ -5,7 +5,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-fn temp_dir(name: &str) -> PathBuf {
+fn temp_dir(name: &str) -> common::TestDir {
     common::temp_dir("dem", name)
 }
 

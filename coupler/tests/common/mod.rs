@@ -11,12 +11,33 @@ pub fn coupler() -> Command {
     Command::new(env!("CARGO_BIN_EXE_coupler"))
 }
 
+/// A test's folder under the system's temporary folder: removed when the test passes, kept (and
+/// named on standard error) when it fails, so that a failure's output can be opened.
+pub struct TestDir(PathBuf);
+
+impl std::ops::Deref for TestDir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TestDir {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!("test output kept in {}", self.0.display());
+        } else {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
 /// A fresh folder for one test.
-pub fn temp_dir(group: &str, name: &str) -> PathBuf {
+pub fn temp_dir(group: &str, name: &str) -> TestDir {
     let d = std::env::temp_dir().join(format!("coupler-{group}-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    d
+    TestDir(d)
 }
 
 /// `coupler run --quiet` of scene `text` written into `dir`, with `extra` arguments; output in
