@@ -108,6 +108,32 @@ fn bad_particle_scenes_are_refused_naming_the_field() {
             "friciton",
         ),
         (
+            "a stiffness given to hertz",
+            BED.replace(
+                "contact = { model = \"hertz\" }",
+                "contact = { model = \"hertz\", normal_stiffness = 1e5 }",
+            ),
+            "normal_stiffness",
+        ),
+        (
+            "an impact speed for discs",
+            BED.replace("dimension = 3", "dimension = 2")
+                .replace("gravity = [0.0, 0.0, -9.81]", "gravity = [0.0, -9.81]")
+                .replace(
+                    "contact = { model = \"hertz\" }",
+                    "contact = { model = \"linear\", characteristic_velocity = 1.0 }",
+                ),
+            "particles.contact.characteristic_velocity",
+        ),
+        (
+            "both stiffnesses",
+            BED.replace(
+                "contact = { model = \"hertz\" }",
+                "contact = { model = \"linear\", normal_stiffness = 1e5, characteristic_velocity = 1.0 }",
+            ),
+            "particles.contact.characteristic_velocity",
+        ),
+        (
             "wrong gravity",
             BED.replace("gravity = [0.0, 0.0, -9.81]", "gravity = [0.0, -9.81]"),
             "gravity",

@@ -199,7 +199,7 @@ pub fn time_scale<S: Space>(
         let m = &materials[particles.material[i] as usize];
         let r = particles.radius[i];
         let ti = match law {
-            ContactLaw::Hertz => {
+            ContactLaw::Hertz {} => {
                 hertz::rayleigh_time(r, m.density, m.youngs_modulus, m.poisson_ratio)
             }
             ContactLaw::Linear(s) => {
@@ -212,7 +212,7 @@ pub fn time_scale<S: Space>(
         t = t.min(ti);
     }
     match law {
-        ContactLaw::Hertz => (t, "Rayleigh time of the smallest particle"),
+        ContactLaw::Hertz {} => (t, "Rayleigh time of the smallest particle"),
         ContactLaw::Linear(_) => (t, "linear contact duration of the lightest pair"),
     }
 }
@@ -221,7 +221,7 @@ pub fn time_scale<S: Space>(
 /// undamped stability limit is 0.64 of the contact duration).
 pub fn stability_fraction(law: &ContactLaw) -> f64 {
     match law {
-        ContactLaw::Hertz => 0.3,
+        ContactLaw::Hertz {} => 0.3,
         ContactLaw::Linear(_) => 0.2,
     }
 }
@@ -247,13 +247,25 @@ impl DemConfig {
             }
         };
         match (&self.contact, S::DIM) {
-            (ContactLaw::Hertz, 2) => {
+            (ContactLaw::Hertz {}, 2) => {
                 return Err(field(
                     "particles.contact.model",
                     "\"hertz\" is the point-contact law of spheres; discs (dimension = 2) use \"linear\" (line contact, k_n = π Y*/4 per unit thickness by default)",
                 ))
             }
             (ContactLaw::Linear(s), d) => {
+                if let (Some(_), Some(_)) = (s.normal_stiffness, s.characteristic_velocity) {
+                    return Err(field(
+                        "particles.contact.characteristic_velocity",
+                        "give `normal_stiffness` or `characteristic_velocity`, not both (the stiffness would win)",
+                    ));
+                }
+                if let (2, Some(_)) = (d, s.characteristic_velocity) {
+                    return Err(field(
+                        "particles.contact.characteristic_velocity",
+                        "sets k_n of the 3D (point-contact) linear law; discs (dimension = 2) take `normal_stiffness`, or k_n = π Y*/4 per unit thickness without it",
+                    ));
+                }
                 if let Some(k) = s.normal_stiffness {
                     positive("particles.contact.normal_stiffness", k)?;
                 } else if d == 3 {

@@ -514,7 +514,7 @@ impl LiggghtsDem {
                 let pw = crate::contact::linear::coefficients(s, &c, kn, m);
                 Some((pp, pw))
             }
-            ContactLaw::Hertz => None,
+            ContactLaw::Hertz {} => None,
         };
         let model = if linear.is_some() {
             "hooke/stiffness tangential history"

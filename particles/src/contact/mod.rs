@@ -20,8 +20,10 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ContactLaw {
-    /// Hertz–Mindlin (no-slip), LIGGGHTS `model hertz`.
-    Hertz,
+    /// Hertz–Mindlin (no-slip), LIGGGHTS `model hertz`. (A struct variant without fields, not a
+    /// unit variant: serde's `deny_unknown_fields` does not reach a unit variant of an internally
+    /// tagged enum, so `{ model = "hertz", normal_stiffness = 1e5 }` would pass unnoticed.)
+    Hertz {},
     /// Linear spring–dashpot, LIGGGHTS `model hooke`.
     Linear(linear::LinearStiffness),
 }
@@ -51,7 +53,7 @@ impl ContactLaw {
         overlap: f64,
     ) -> Stiffness {
         match self {
-            ContactLaw::Hertz => hertz::coefficients(c, reff, meff, overlap),
+            ContactLaw::Hertz {} => hertz::coefficients(c, reff, meff, overlap),
             ContactLaw::Linear(s) => {
                 let kn = linear::normal_stiffness(s, c, dim, reff, meff);
                 linear::coefficients(s, c, kn, meff)
