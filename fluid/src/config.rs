@@ -83,8 +83,13 @@ pub struct WallConfig {
 pub struct SolverParams {
     /// Largest time step in s (Δt of Remark 9 is also bounded by this).
     pub dt_max: f64,
-    /// Factor on the Remark 9 step Δt = l^e_min / |v|_max (1 = the paper).
+    /// Factor on the convective step limit of Remark 9 (see `courant`).
     pub cfl: f64,
+    /// How the convective step limit is taken over the mesh: `"per_element"` (the smallest
+    /// l^e / |v|_e over the elements, |v|_e the largest nodal speed of element e) or `"global"`
+    /// (Remark 9 as printed: the smallest l^e of all elements over the largest nodal speed of the
+    /// mesh, which is never larger).
+    pub courant: Courant,
     /// Fraction of the distance to a wall that a node may travel in one step (Δt_b of Remark 9).
     pub wall_step_fraction: f64,
     /// Velocity tolerance e_v of Eq. (32).
@@ -126,6 +131,7 @@ impl Default for SolverParams {
         Self {
             dt_max: 1e-3,
             cfl: 1.0,
+            courant: Courant::PerElement,
             wall_step_fraction: 0.5,
             tolerance_velocity: 1e-3,
             tolerance_pressure: 1e-3,
@@ -137,6 +143,17 @@ impl Default for SolverParams {
             volume_neutral_surface: true,
         }
     }
+}
+
+/// How the convective step limit of Remark 9 is taken over the mesh (see
+/// [`SolverParams::courant`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Courant {
+    /// min over elements e of l^e / |v|_e.
+    PerElement,
+    /// (min over elements of l^e) / (max over the mesh's nodes of |v|), Remark 9 as printed.
+    Global,
 }
 
 /// The solution scheme of one Newton-type iteration.

@@ -9,7 +9,8 @@
 //!   ([`mesh::alpha_shape`]) and node management ([`mesh::node_management`]), Section 10.1.
 //! - [`fic`]: the FIC-stabilized P1/P1 element matrices of Box 1 ([`fic::element`]) and their
 //!   assembly ([`fic::assembly`]), Sections 6–8.
-//! - [`linear`]: sparse Cholesky with symbolic reuse (faer).
+//! - [`linear`]: sparse LDLᵀ (the coupled quasi-definite matrix), Cholesky (H_v, H_p of the
+//!   staggered scheme) and LU (non-symmetric variants, fallbacks), with symbolic reuse (faer).
 //! - [`solver`]: the time step, Section 9 Steps 1–8 and Remark 9.
 //! - [`coupling`]: the fluid side of the particle coupling (fields at particles, n_f and f^pf
 //!   per node, the hook of Steps 5–7).

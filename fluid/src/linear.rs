@@ -1,13 +1,15 @@
-//! Sparse symmetric positive definite solves with faer.
+//! Sparse solves with faer, each with an AMD fill-reducing ordering:
+//! - the coupled velocity–pressure matrix of the default monolithic scheme, symmetric
+//!   quasi-definite, by sparse LDLᵀ without pivoting ([`LdltSolver`]); by LU ([`LuSolver`]) when
+//!   the free-surface terms of f_p make it non-symmetric;
+//! - the two matrices of the paper's staggered scheme, both symmetric positive definite, by
+//!   sparse Cholesky (faer's supernodal LLᵀ, [`SpdSolver`]): H_v = M0/Δt + K + K_v (Eq. 28b),
+//!   mass plus viscous plus bulk stiffness, SPD once the wall (Dirichlet) velocity rows are
+//!   removed, and H_p = M1/Δt + L + M_b (Eq. 30b), compressibility mass, FIC Laplacian and
+//!   free-surface term.
 //!
-//! Both iteration matrices of the scheme are symmetric positive definite, so both are factored
-//! by sparse Cholesky (faer's supernodal LLᵀ with an AMD fill-reducing ordering):
-//! - H_v = M0/Δt + K + K_v (Eq. 28b): mass plus viscous plus bulk stiffness, SPD once the wall
-//!   (Dirichlet) velocity rows are removed;
-//! - H_p = M1/Δt + L + M_b (Eq. 30b): compressibility mass, FIC Laplacian and free-surface term.
-//!
-//! An LU fallback exists for a matrix that Cholesky rejects (a pivot that rounding made
-//! non-positive on a nearly degenerate element); its use is counted, never silent.
+//! An LU fallback exists for a matrix that Cholesky or LDLᵀ rejects (a pivot that rounding made
+//! non-positive, or zero, on a nearly degenerate element); its use is counted, never silent.
 //!
 //! Reuse: matrices are built from a fixed list of (row, col) pairs per mesh. When the mesh and
 //! the degrees of freedom of a step are those of the previous step, the pattern, its value

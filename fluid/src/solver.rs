@@ -4,7 +4,8 @@
 //! 1. **Remesh** (Section 10.1): node management, Delaunay triangulation of all nodes, alpha
 //!    shape → fluid elements and free surface (skipped while no node has moved, so that the
 //!    numbering and the symbolic factorization stay).
-//! 2. **Time step** (Remark 9): Δt = min(cfl · l^e/|v| over elements, Δt_b near walls, dt_max).
+//! 2. **Time step** (Remark 9): Δt = min(cfl · l^e/|v| over elements, Δt_b near walls, dt_max)
+//!    (Remark 9 as printed, smallest l^e over largest speed, with `courant = "global"`).
 //! 3. **Iteration matrices** (Remark 5): on the geometry at tⁿ, factored once per step: the
 //!    coupled velocity–pressure matrix (default) or H_v and H_p (the paper's staggered variant).
 //! 4. **Newton-type loop** k = 1, 2, …: Step 1 velocity increments (Eq. 28), Step 2 velocity
@@ -18,7 +19,7 @@
 //! Nodes in no fluid element (drops, splashes) fly ballistically under gravity and rejoin the
 //! fluid when the alpha shape meshes them again.
 //!
-//! ## Three departures from the paper's literal text (all selectable, all measured)
+//! ## Departures from the paper's literal text (all selectable, all measured)
 //!
 //! *Monolithic iteration (default `scheme = "monolithic"`).* The paper's Step 1 solves
 //! H_v Δv = −r̄_m with the bulk tangent K_v standing in for the pressure response, then Step 3
@@ -48,7 +49,7 @@
 //! n_f (the Laplacian rows sum to zero, and so does the body-force term). With τ ≈ Δt/2ρ that is
 //! a leak of first order in Δt wherever the computed surface pressure is not zero, and on a
 //! moving surface it is not (of the order of ρ g h there): on the dam break at a/40 the solves
-//! lost 0.7% of the water by T = 8 at the Remark 9 step and 1.2% at twice that step (7% by
+//! lost 0.7% of the water by T = 8 at the default step and 1.2% at twice that step (7% by
 //! t = 1 s). With this option M_b acts on p − p̄_c over the surface of each fluid body c,
 //! p̄_c = ∮_Γc (2τ/h_n) p / ∮_Γc (2τ/h_n) the body's weighted mean surface pressure: the term
 //! still moves volume along the surface where the pressure differs from its mean, as Box 1's
@@ -59,9 +60,25 @@
 //! low-rank terms of the coupled matrix solved by the Woodbury identity with the step's
 //! factorization ([`SurfaceMeans`]). Measured on the dam break at a/40 to t = 1 s: the solves
 //! change the volume by −0.003% (−4.6% without), and the conservation error to T = 8 is 0.016%
-//! at the Remark 9 step and at twice it (0.71% and 1.22% without).
+//! at the default step and at twice it (0.71% and 1.22% without).
+//!
+//! *Per-element Courant limit (default `courant = "per_element"`).* Remark 9 divides the
+//! smallest l^e of the mesh by the largest nodal speed of the mesh, so a small element where the
+//! fluid is slow (at a wall, in the column still at rest) limits the step as if it moved with the
+//! front's speed. An element is distorted in one step by the motion of its own nodes, so the
+//! default takes the smallest l^e / |v|_e over the elements, |v|_e the largest speed of its nodes,
+//! which is never smaller than the paper's step (the wall limit Δt_b is the paper's either way).
+//! Measured on the dam break at a/40 to t = 1 s: 1,374 steps against 2,307 with `"global"` (the
+//! paper's step is 1.7 times smaller on average), with conservation 0.016% and the largest remesh
+//! jump 0.016% in both, Newton mean 3.45 against 3.19; the front speed −1.1% against −5.6%, both
+//! within the spread of the default's runs at cfl 0.9–1.1 (validation/README.md, "Which Remark 9
+//! step").
+//!
+//! Two smaller choices are documented where they are made: Box 1's free-surface terms of f_p are
+//! off by default (`free_surface_terms`, measured in validation/README.md), and the reference
+//! norm of Eq. (32) is the larger of ‖ⁿv‖ and ‖ⁿ⁺¹v‖ (‖ⁿv‖ is zero at a release from rest).
 
-use crate::config::{FluidConfig, WallConfig};
+use crate::config::{Courant, FluidConfig, WallConfig};
 use crate::config::{MassBalance, Scheme};
 use crate::error::FluidError;
 use crate::fic::assembly::{self, DofMap, IterationState, Material, StepGeometry, NONE};
@@ -675,19 +692,26 @@ impl FluidSolver {
             && !node_management::needs_insertion(&self.nodes, &self.mesh, h, params)
     }
 
-    /// Remark 9: Δt = min(cfl · min_e l^e / |v|_e, Δt_b, dt_max), where |v|_e is the largest
-    /// nodal speed of element e and Δt_b lets no node travel more than `wall_step_fraction` of
-    /// its distance to a wall it approaches.
+    /// Remark 9: Δt = min(cfl · Δt_c, Δt_b, dt_max). The convective limit Δt_c is, by default,
+    /// min_e l^e / |v|_e with |v|_e the largest nodal speed of element e (`courant =
+    /// "per_element"`), or Remark 9 as printed, min_e l^e / max_i |v_i| (`"global"`); Δt_b lets
+    /// no node travel more than `wall_step_fraction` of its distance to a wall it approaches.
     pub fn time_step(&self) -> f64 {
         let s = &self.cfg.solver;
         let (x, v) = (&self.nodes.x, &self.nodes.v);
         let mut dt = s.dt_max;
+        let (mut l_min, mut speed_max) = (f64::INFINITY, 0.0_f64);
         for e in &self.mesh.elements {
             let speed = e.iter().map(|&i| v[i as usize].norm()).fold(0.0, f64::max);
-            if speed > 0.0 {
-                let l = 2.0 * signed_area(x, e).abs().sqrt();
-                dt = dt.min(s.cfl * l / speed);
+            let l = 2.0 * signed_area(x, e).abs().sqrt();
+            match s.courant {
+                Courant::PerElement if speed > 0.0 => dt = dt.min(s.cfl * l / speed),
+                Courant::PerElement => {}
+                Courant::Global => (l_min, speed_max) = (l_min.min(l), speed_max.max(speed)),
             }
+        }
+        if speed_max > 0.0 {
+            dt = dt.min(s.cfl * l_min / speed_max);
         }
         let reach = 2.0 * self.cfg.spacing;
         for i in 0..self.nodes.len() {

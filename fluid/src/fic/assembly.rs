@@ -425,7 +425,7 @@ pub struct IterationState<'a> {
     pub x: &'a [Vec2],
     /// Body force per unit volume b = ρ g, N/m³.
     pub body_force: Vec2,
-    /// Nodal fluid volume fraction at tⁿ⁺¹ and at tⁿ.
+    /// Nodal fluid volume fraction at tⁿ⁺¹.
     pub n_f: &'a [f64],
     /// Nodal fluid volume fraction at tⁿ.
     pub n_f_old: &'a [f64],
