@@ -284,6 +284,39 @@ fn check_solvers(scene: &Scene) -> Result<()> {
     Ok(())
 }
 
+/// Removes what an earlier run wrote into `out` (the output contract's files and frames), so
+/// that a run into a used folder leaves no frame or collection of the old one beside its own.
+/// Other files are left alone. Returns how many were removed.
+fn remove_previous_outputs(out: &Path) -> Result<usize> {
+    let ours = |dir: &Path, name: &str| {
+        if dir == out {
+            matches!(
+                name,
+                "summary.json" | "series.csv" | "fluid.pvd" | "particles.pvd"
+            )
+        } else {
+            (name.starts_with("fluid_") && name.ends_with(".vtu"))
+                || (name.starts_with("particles_") && name.ends_with(".vtp"))
+        }
+    };
+    let mut removed = 0;
+    for dir in [out.to_path_buf(), out.join("vtk")] {
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for entry in entries {
+            let entry = entry.with_context(|| format!("reading {}", dir.display()))?;
+            let is_file = entry.file_type().is_ok_and(|t| t.is_file());
+            if is_file && entry.file_name().to_str().is_some_and(|n| ours(&dir, n)) {
+                std::fs::remove_file(entry.path())
+                    .with_context(|| format!("removing {}", entry.path().display()))?;
+                removed += 1;
+            }
+        }
+    }
+    Ok(removed)
+}
+
 fn run(args: &RunArgs) -> Result<()> {
     let RunArgs {
         scene: scene_path,
@@ -320,6 +353,13 @@ fn run(args: &RunArgs) -> Result<()> {
     let out = out.unwrap_or_else(|| Path::new("out").join(scene.name()));
     std::fs::create_dir_all(&out)
         .with_context(|| format!("creating output folder {}", out.display()))?;
+    let stale = remove_previous_outputs(&out)?;
+    if stale > 0 && !quiet {
+        eprintln!(
+            "{}: removed {stale} files of a previous run (summary, series, frames)",
+            out.display()
+        );
+    }
     let run_id = supervise::new_run_id();
     let t_end = scene.time.end;
     let bar = if quiet {

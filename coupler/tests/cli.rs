@@ -194,6 +194,14 @@ fn step_frames_add_frames_without_changing_the_run() {
     // Frames at 0, 0.1 and 0.2 s from output_interval, and three steps in the window.
     assert_eq!(pvd.matches("<DataSet").count(), 6, "{pvd}");
     assert!(out.join("vtk/fluid_00005.vtu").exists());
+    // Run again into the same folder with fewer frames: none of the six is left beside the
+    // three new ones, and a file the run did not write stays.
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let (ok, err, out) = run_scene(&dir, TANK);
+    assert!(ok, "{err}");
+    let frames = std::fs::read_dir(out.join("vtk")).unwrap().count();
+    assert_eq!(frames, 3, "frames of the previous run left behind");
+    assert!(out.join("notes.txt").exists());
     let bad = TANK.replace("end = 0.2", "end = 0.2\nstep_frames = [0.09, 0.03]");
     let (ok, err, _) = run_scene(&dir, &bad);
     assert!(!ok && err.contains("time.step_frames"), "{err}");
