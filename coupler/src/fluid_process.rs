@@ -147,6 +147,11 @@ fn run_inner(
                 }
                 None => solver.step(limit)?,
             };
+            // A sum of steps drifts from the end time by rounding (400 × 0.005 is not 2.0): a
+            // step that ends within that of the end ends the run, at the end time.
+            if (t_end - solver.t).abs() <= 1e-12 * t_end {
+                solver.t = t_end;
+            }
             node_steps += solver.nodes.len() as f64;
             iterations.push(r.iterations);
             momentum.add(&r, link.as_ref());
@@ -370,18 +375,11 @@ impl MomentumAccount {
             },
             particle_wall_impulse: v(self.particle_walls),
             remesh: v(self.remesh),
-            residual_relative_to_particle_weight: if self.particle_weight_impulse > 0.0 {
-                residual.norm() / self.particle_weight_impulse
-            } else {
-                0.0
-            },
-            residual_without_remesh_relative_to_particle_weight: if self.particle_weight_impulse
-                > 0.0
-            {
-                (residual - self.remesh).norm() / self.particle_weight_impulse
-            } else {
-                0.0
-            },
+            residual_relative_to_particle_weight: (self.particle_weight_impulse > 0.0)
+                .then(|| residual.norm() / self.particle_weight_impulse),
+            residual_without_remesh_relative_to_particle_weight: (self.particle_weight_impulse
+                > 0.0)
+                .then(|| (residual - self.remesh).norm() / self.particle_weight_impulse),
         })
     }
 }

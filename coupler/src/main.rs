@@ -30,7 +30,8 @@ use std::time::Duration;
 #[command(
     name = "coupler",
     version,
-    about = "PFEM fluid and DEM particle co-simulation"
+    about = "PFEM fluid and DEM particle co-simulation",
+    after_help = "Without a command, runs the default scene, cases/particles_into_water.toml, into out/particles_into_water."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -65,7 +66,8 @@ struct RunArgs {
     #[arg(long, default_value = "auto")]
     exchange_wait: String,
     /// The particle solver: `native` (this project's DEM) or `liggghts` (LIGGGHTS 3.8
-    /// through its C library; needs the `liggghts` feature).
+    /// through its C library; needs a build with `cargo build --release --features
+    /// coupler/liggghts`).
     #[arg(long, default_value = "native")]
     particles: String,
 }
@@ -75,6 +77,10 @@ enum Cmd {
     /// Run a scene.
     Run(RunArgs),
     /// Check a scene file and exit.
+    ///
+    /// Parses it, validates every field and sets both solvers up (which finds overlapping
+    /// particles, a DEM step too long for the contacts and fluid outside every wall), writing
+    /// nothing.
     Check {
         /// Scene file (TOML).
         scene: PathBuf,

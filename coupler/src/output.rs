@@ -247,11 +247,11 @@ pub struct MomentumStats {
     /// remesh less at the end of the step before: nodes added or removed, volumes of the new
     /// mesh).
     pub remesh: [f64; 2],
-    /// |residual| over Σ Δt × |particle weight| (0 without particles): the residual against
+    /// |residual| over Σ Δt × |particle weight| (null without particles): the residual against
     /// the momentum the coupling has to pass on.
-    pub residual_relative_to_particle_weight: f64,
+    pub residual_relative_to_particle_weight: Option<f64>,
     /// The same for the residual less the remesh part: what the solves and the coupling leave.
-    pub residual_without_remesh_relative_to_particle_weight: f64,
+    pub residual_without_remesh_relative_to_particle_weight: Option<f64>,
 }
 
 /// Newton iteration statistics.

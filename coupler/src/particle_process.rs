@@ -42,6 +42,12 @@ impl Backend {
     /// something it cannot do, as an error, before anything starts.
     pub fn check(self, scene: &Scene) -> Result<()> {
         let Some(cfg) = scene.particle_config() else {
+            if self != Backend::Native {
+                anyhow::bail!(
+                    "--particles {} asks for a particle solver, but the scene has no `[particles]` table",
+                    self.name()
+                );
+            }
             return Ok(());
         };
         match self {
@@ -54,7 +60,7 @@ impl Backend {
                 let _ = cfg;
                 anyhow::bail!(
                     "this coupler was built without the LIGGGHTS backend: build it with \
-                     `--features liggghts` (it links libliggghts; `bash scripts/setup` installs it)"
+                     `--features coupler/liggghts` (it links libliggghts; `bash scripts/setup` installs it)"
                 )
             }
         }

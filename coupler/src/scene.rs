@@ -189,7 +189,7 @@ impl Scene {
             }
         }
         for (i, probe) in self.probes.iter().enumerate() {
-            probe.validate(i)?;
+            probe.validate(i, &self.walls)?;
         }
         let mut names = std::collections::HashSet::new();
         for (i, name) in self.probe_names().iter().enumerate() {

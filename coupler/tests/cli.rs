@@ -93,6 +93,19 @@ fn bad_scenes_give_one_clear_error_naming_the_field_and_write_nothing() {
             "fluid.remesh.volume_control_reach",
         ),
         (
+            "volume control reach NaN",
+            TANK.replace(
+                "viscosity = 1.0e-3",
+                "viscosity = 1.0e-3\nremesh = { volume_control_reach = nan }",
+            ),
+            "fluid.remesh.volume_control_reach",
+        ),
+        (
+            "pressure probe beside the tank",
+            TANK.replace("point = [0.5, 0.0]", "point = [5.0, 0.0]"),
+            "probes[0].point",
+        ),
+        (
             "volume-neutral surface with the staggered scheme",
             TANK.replace("[fluid.solver]", "[fluid.solver]\nscheme = \"staggered\""),
             "fluid.solver.volume_neutral_surface",
@@ -228,22 +241,25 @@ fn killing_the_fluid_process_is_reported_and_leaves_readable_output() {
     assert_whole_rows(&k.out, 2);
 }
 
-/// A particle solver that does not exist is one error naming the flag, before any output.
+/// A particle solver that does not exist, or one asked for a scene without particles, is one
+/// error naming the flag, before any output.
 #[test]
-fn an_unknown_particle_backend_is_an_error() {
+fn an_unknown_or_needless_particle_backend_is_an_error() {
     let dir = temp_dir("backend");
     std::fs::write(dir.join("scene.toml"), TANK).unwrap();
-    let o = coupler()
-        .args(["run", "--quiet", "--particles", "yade", "--out"])
-        .arg(dir.join("out"))
-        .arg(dir.join("scene.toml"))
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        err.contains("--particles must be native or liggghts"),
-        "{err}"
-    );
-    assert!(!dir.join("out").exists());
+    for (backend, message) in [
+        ("yade", "--particles must be native or liggghts"),
+        ("liggghts", "no `[particles]` table"),
+    ] {
+        let o = coupler()
+            .args(["run", "--quiet", "--particles", backend, "--out"])
+            .arg(dir.join("out"))
+            .arg(dir.join("scene.toml"))
+            .output()
+            .unwrap();
+        assert!(!o.status.success());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(message), "{backend}: {err}");
+        assert!(!dir.join("out").exists());
+    }
 }

@@ -338,7 +338,10 @@ impl FluidConfig {
                 ),
             );
         }
-        if m.volume_control_radius > 0.0 && m.volume_control_reach < m.volume_control_radius {
+        if m.volume_control_radius > 0.0
+            && !(m.volume_control_reach.is_finite()
+                && m.volume_control_reach >= m.volume_control_radius)
+        {
             return bad(
                 "remesh.volume_control_reach",
                 format!(

@@ -4,6 +4,7 @@
 //! (connected through shared fluid nodes; wall nodes do not connect) with the largest area, so
 //! that a detached droplet does not count as the front.
 
+use crate::config::WallConfig;
 use crate::error::FluidError;
 use crate::mesh::{signed_area, Mesh};
 use crate::nodes::{Nodes, Vec2};
@@ -65,15 +66,64 @@ impl FluidProbe {
     }
 
     /// Checks the fields that parse but make no sense; the error names the field
-    /// (`probes[index].…`).
-    pub fn validate(&self, index: usize) -> Result<(), FluidError> {
-        if let FluidProbe::FrontX { min_depth, .. } = self {
-            if !(min_depth.is_finite() && *min_depth >= 0.0) {
-                return Err(FluidError::InvalidField {
-                    field: format!("probes[{index}].min_depth"),
-                    reason: format!("must be a non-negative length, got {min_depth}"),
-                });
+    /// (`probes[index].…`). With walls at rest, a point or line that no water in the container
+    /// can reach (beside the walls' extent, or below it) is refused: it would record NaN for the
+    /// whole run. Above the walls is allowed (a splash may get there).
+    pub fn validate(&self, index: usize, walls: &[WallConfig]) -> Result<(), FluidError> {
+        let bad = |what: &str, reason: String| {
+            Err(FluidError::InvalidField {
+                field: format!("probes[{index}].{what}"),
+                reason,
+            })
+        };
+        let fixed = !walls.is_empty() && walls.iter().all(|w| w.velocity == [0.0, 0.0]);
+        let points = walls.iter().flat_map(|w| w.polyline.iter());
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in points {
+            for k in 0..2 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
             }
+        }
+        let box_text = || format!("x {} to {} m, y from {} m", lo[0], hi[0], lo[1]);
+        match self {
+            FluidProbe::FrontX { min_depth, .. } => {
+                if !(min_depth.is_finite() && *min_depth >= 0.0) {
+                    return bad(
+                        "min_depth",
+                        format!("must be a non-negative length, got {min_depth}"),
+                    );
+                }
+            }
+            FluidProbe::Pressure { point, .. } => {
+                if !point.iter().all(|c| c.is_finite()) {
+                    return bad("point", format!("must be finite, got {point:?}"));
+                }
+                if fixed && !(lo[0] <= point[0] && point[0] <= hi[0] && lo[1] <= point[1]) {
+                    return bad(
+                        "point",
+                        format!(
+                            "{point:?} lies outside the walls ({}): no water can reach it",
+                            box_text()
+                        ),
+                    );
+                }
+            }
+            FluidProbe::SurfaceHeight { x, .. } => {
+                if !x.is_finite() {
+                    return bad("x", format!("must be finite, got {x}"));
+                }
+                if fixed && !(lo[0] <= *x && *x <= hi[0]) {
+                    return bad(
+                        "x",
+                        format!(
+                            "{x} lies outside the walls ({}): no water can reach it",
+                            box_text()
+                        ),
+                    );
+                }
+            }
+            FluidProbe::MaxSpeed { .. } => {}
         }
         Ok(())
     }
@@ -467,7 +517,41 @@ mod tests {
             origin: 0.0,
             min_depth: -1.0,
         };
-        let e = p.validate(3).unwrap_err().to_string();
+        let e = p.validate(3, &[]).unwrap_err().to_string();
         assert!(e.contains("probes[3].min_depth"), "{e}");
+    }
+
+    #[test]
+    fn a_probe_no_water_can_reach_is_an_error_naming_the_field() {
+        let tank = [WallConfig {
+            polyline: vec![[0.0, 1.0], [0.0, 0.0], [1.0, 0.0], [1.0, 1.0]],
+            velocity: [0.0, 0.0],
+        }];
+        let pressure = |point| FluidProbe::Pressure {
+            name: "p".into(),
+            point,
+        };
+        assert!(pressure([0.5, 0.0]).validate(0, &tank).is_ok());
+        assert!(
+            pressure([0.5, 3.0]).validate(0, &tank).is_ok(),
+            "above the walls"
+        );
+        for point in [[5.0, 0.0], [0.5, -0.1], [f64::NAN, 0.5]] {
+            let e = pressure(point).validate(2, &tank).unwrap_err().to_string();
+            assert!(e.contains("probes[2].point"), "{e}");
+        }
+        let height = FluidProbe::SurfaceHeight {
+            name: "h".into(),
+            x: -0.5,
+            origin: 0.0,
+        };
+        let e = height.validate(1, &tank).unwrap_err().to_string();
+        assert!(e.contains("probes[1].x"), "{e}");
+        // A moving wall may reach the point later: not refused.
+        let piston = [WallConfig {
+            velocity: [0.1, 0.0],
+            ..tank[0].clone()
+        }];
+        assert!(pressure([5.0, 0.0]).validate(0, &piston).is_ok());
     }
 }
