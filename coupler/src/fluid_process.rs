@@ -368,11 +368,8 @@ impl MomentumAccount {
             gravity_impulse: v(self.gravity),
             wall_impulse: v(self.walls),
             residual: v(residual),
-            residual_relative_to_weight: if self.weight_impulse > 0.0 {
-                residual.norm() / self.weight_impulse
-            } else {
-                0.0
-            },
+            residual_relative_to_weight: (self.weight_impulse > 0.0)
+                .then(|| residual.norm() / self.weight_impulse),
             particle_wall_impulse: v(self.particle_walls),
             remesh: v(self.remesh),
             residual_relative_to_particle_weight: (self.particle_weight_impulse > 0.0)

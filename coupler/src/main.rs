@@ -291,9 +291,17 @@ fn check_solvers(scene: &Scene) -> Result<()> {
 }
 
 /// Removes what an earlier run wrote into `out` (the output contract's files and frames), so
-/// that a run into a used folder leaves no frame or collection of the old one beside its own.
-/// Other files are left alone. Returns how many were removed.
+/// that a run into a used folder leaves no frame or collection of the old one beside its own:
+/// `summary.json`, `series.csv` and the `.pvd` collections (which the run writes anew), and in
+/// `vtk/` the frames named as a run names them (`fluid_00012.vtu`, `particles_00012.vtp`). A
+/// `vtk` that is a symbolic link is not followed. Other files are left alone. Returns how many
+/// were removed.
 fn remove_previous_outputs(out: &Path) -> Result<usize> {
+    let frame = |name: &str, stem: &str, ext: &str| {
+        name.strip_prefix(stem)
+            .and_then(|r| r.strip_suffix(ext))
+            .is_some_and(|n| n.len() == 5 && n.bytes().all(|b| b.is_ascii_digit()))
+    };
     let ours = |dir: &Path, name: &str| {
         if dir == out {
             matches!(
@@ -301,12 +309,16 @@ fn remove_previous_outputs(out: &Path) -> Result<usize> {
                 "summary.json" | "series.csv" | "fluid.pvd" | "particles.pvd"
             )
         } else {
-            (name.starts_with("fluid_") && name.ends_with(".vtu"))
-                || (name.starts_with("particles_") && name.ends_with(".vtp"))
+            frame(name, "fluid_", ".vtu") || frame(name, "particles_", ".vtp")
         }
     };
+    let vtk = out.join("vtk");
+    let vtk_is_folder = std::fs::symlink_metadata(&vtk).is_ok_and(|m| m.is_dir());
     let mut removed = 0;
-    for dir in [out.to_path_buf(), out.join("vtk")] {
+    for dir in [out.to_path_buf(), vtk] {
+        if dir != out && !vtk_is_folder {
+            continue;
+        }
         let Ok(entries) = std::fs::read_dir(&dir) else {
             continue;
         };

@@ -239,8 +239,8 @@ pub struct MomentumStats {
     pub wall_impulse: [f64; 2],
     /// final − initial − gravity_impulse − wall_impulse.
     pub residual: [f64; 2],
-    /// |residual| over Σ Δt × |total weight|.
-    pub residual_relative_to_weight: f64,
+    /// |residual| over Σ Δt × |total weight| (null without gravity).
+    pub residual_relative_to_weight: Option<f64>,
     /// Σ Δt × (walls on the particles) alone.
     pub particle_wall_impulse: [f64; 2],
     /// Of the residual: what the remeshes changed (the fluid's momentum right after each

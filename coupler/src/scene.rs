@@ -189,7 +189,7 @@ impl Scene {
             }
         }
         for (i, probe) in self.probes.iter().enumerate() {
-            probe.validate(i, &self.walls)?;
+            probe.validate(i, &self.walls, self.gravity_2d())?;
         }
         let mut names = std::collections::HashSet::new();
         for (i, name) in self.probe_names().iter().enumerate() {

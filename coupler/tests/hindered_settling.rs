@@ -26,8 +26,9 @@ fn predicted(n_f: f64, literal: bool) -> f64 {
 
 /// Runs the suspension with `counts` discs per side and `closure`; returns the mean settling
 /// velocity and mean n_f over 0.08–0.18 s (after the start, before the bottom layer lands).
-/// (mean settling velocity, mean n_f at the particles, summary.json).
-fn settle(counts: usize, closure: &str) -> (f64, f64, serde_json::Value) {
+/// (mean settling velocity, mean n_f at the particles, summary.json, the run's folder: kept
+/// if the caller's checks fail).
+fn settle(counts: usize, closure: &str) -> (f64, f64, serde_json::Value, common::TestDir) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let spacing = 0.1 / counts as f64;
     let text = std::fs::read_to_string(root.join("cases/suspension.toml"))
@@ -69,6 +70,7 @@ fn settle(counts: usize, closure: &str) -> (f64, f64, serde_json::Value) {
         -rows.iter().map(|r| r[kv]).sum::<f64>() / n,
         rows.iter().map(|r| r[kn]).sum::<f64>() / n,
         summary,
+        dir,
     )
 }
 
@@ -76,7 +78,7 @@ fn settle(counts: usize, closure: &str) -> (f64, f64, serde_json::Value) {
 fn hindered_settling_matches_the_closure_it_uses() {
     for counts in [22, 18] {
         for (closure, literal) in [("consistent", false), ("paper_literal", true)] {
-            let (v, n_f, summary) = settle(counts, closure);
+            let (v, n_f, summary, _dir) = settle(counts, closure);
             let momentum = &summary["momentum"];
             let expect = predicted(n_f, literal);
             println!(

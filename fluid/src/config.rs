@@ -345,8 +345,8 @@ impl FluidConfig {
             return bad(
                 "remesh.volume_control_reach",
                 format!(
-                    "must be at least remesh.volume_control_radius = {}",
-                    m.volume_control_radius
+                    "must be a finite multiple of h at least remesh.volume_control_radius = {}, got {}",
+                    m.volume_control_radius, m.volume_control_reach
                 ),
             );
         }

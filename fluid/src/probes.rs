@@ -66,17 +66,25 @@ impl FluidProbe {
     }
 
     /// Checks the fields that parse but make no sense; the error names the field
-    /// (`probes[index].…`). With walls at rest, a point or line that no water in the container
-    /// can reach (beside the walls' extent, or below it) is refused: it would record NaN for the
-    /// whole run. Above the walls is allowed (a splash may get there).
-    pub fn validate(&self, index: usize, walls: &[WallConfig]) -> Result<(), FluidError> {
+    /// (`probes[index].…`). With all walls at rest and gravity along −y, a point or line that no
+    /// water in the container can reach (beside the walls' extent, or below it) is refused: it
+    /// would record NaN for the whole run. Above the walls is allowed (a splash may get there).
+    pub fn validate(
+        &self,
+        index: usize,
+        walls: &[WallConfig],
+        gravity: [f64; 2],
+    ) -> Result<(), FluidError> {
         let bad = |what: &str, reason: String| {
             Err(FluidError::InvalidField {
                 field: format!("probes[{index}].{what}"),
                 reason,
             })
         };
-        let fixed = !walls.is_empty() && walls.iter().all(|w| w.velocity == [0.0, 0.0]);
+        let fixed = !walls.is_empty()
+            && walls.iter().all(|w| w.velocity == [0.0, 0.0])
+            && gravity[0] == 0.0
+            && gravity[1] < 0.0;
         let points = walls.iter().flat_map(|w| w.polyline.iter());
         let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
         for p in points {
@@ -87,7 +95,12 @@ impl FluidProbe {
         }
         let box_text = || format!("x {} to {} m, y from {} m", lo[0], hi[0], lo[1]);
         match self {
-            FluidProbe::FrontX { min_depth, .. } => {
+            FluidProbe::FrontX {
+                min_depth, origin, ..
+            } => {
+                if !origin.is_finite() {
+                    return bad("origin", format!("must be finite, got {origin}"));
+                }
                 if !(min_depth.is_finite() && *min_depth >= 0.0) {
                     return bad(
                         "min_depth",
@@ -109,9 +122,12 @@ impl FluidProbe {
                     );
                 }
             }
-            FluidProbe::SurfaceHeight { x, .. } => {
+            FluidProbe::SurfaceHeight { x, origin, .. } => {
                 if !x.is_finite() {
                     return bad("x", format!("must be finite, got {x}"));
+                }
+                if !origin.is_finite() {
+                    return bad("origin", format!("must be finite, got {origin}"));
                 }
                 if fixed && !(lo[0] <= *x && *x <= hi[0]) {
                     return bad(
@@ -510,6 +526,8 @@ mod tests {
         assert!(front(0.6).is_nan());
     }
 
+    const G: [f64; 2] = [0.0, -9.81];
+
     #[test]
     fn a_negative_depth_is_an_error_naming_the_field() {
         let p = FluidProbe::FrontX {
@@ -517,7 +535,7 @@ mod tests {
             origin: 0.0,
             min_depth: -1.0,
         };
-        let e = p.validate(3, &[]).unwrap_err().to_string();
+        let e = p.validate(3, &[], G).unwrap_err().to_string();
         assert!(e.contains("probes[3].min_depth"), "{e}");
     }
 
@@ -531,13 +549,16 @@ mod tests {
             name: "p".into(),
             point,
         };
-        assert!(pressure([0.5, 0.0]).validate(0, &tank).is_ok());
+        assert!(pressure([0.5, 0.0]).validate(0, &tank, G).is_ok());
         assert!(
-            pressure([0.5, 3.0]).validate(0, &tank).is_ok(),
+            pressure([0.5, 3.0]).validate(0, &tank, G).is_ok(),
             "above the walls"
         );
         for point in [[5.0, 0.0], [0.5, -0.1], [f64::NAN, 0.5]] {
-            let e = pressure(point).validate(2, &tank).unwrap_err().to_string();
+            let e = pressure(point)
+                .validate(2, &tank, G)
+                .unwrap_err()
+                .to_string();
             assert!(e.contains("probes[2].point"), "{e}");
         }
         let height = FluidProbe::SurfaceHeight {
@@ -545,13 +566,17 @@ mod tests {
             x: -0.5,
             origin: 0.0,
         };
-        let e = height.validate(1, &tank).unwrap_err().to_string();
+        let e = height.validate(1, &tank, G).unwrap_err().to_string();
         assert!(e.contains("probes[1].x"), "{e}");
         // A moving wall may reach the point later: not refused.
         let piston = [WallConfig {
             velocity: [0.1, 0.0],
             ..tank[0].clone()
         }];
-        assert!(pressure([5.0, 0.0]).validate(0, &piston).is_ok());
+        assert!(pressure([5.0, 0.0]).validate(0, &piston, G).is_ok());
+        // Gravity along x: "below the walls" means something else; not refused.
+        assert!(pressure([0.5, -0.1])
+            .validate(0, &tank, [-9.81, 0.0])
+            .is_ok());
     }
 }
