@@ -153,7 +153,7 @@ fn main() {
     let result = match command {
         Cmd::Run(args) => run(&args),
         Cmd::Check { scene } => Scene::load(&scene)
-            .and_then(|s| check_solvers(&s))
+            .and_then(|s| check_solvers(&s, &scene))
             .map(|_| println!("{}: ok", scene.display())),
         Cmd::Worker {
             role:
@@ -276,16 +276,19 @@ fn run_in_process(
 /// Builds the fluid's initial cloud and the particles once, so that errors found while seeding
 /// (a region outside every wall, overlapping particles, an unstable time step) are reported
 /// before any output exists.
-fn check_solvers(scene: &Scene) -> Result<()> {
+/// Sets both solvers up from `scene` (read from `path`), which finds what only seeding shows
+/// (overlapping particles, a DEM step too long, fluid outside every wall).
+fn check_solvers(scene: &Scene, path: &Path) -> Result<()> {
     if let Some(cfg) = &scene.fluid {
         fluid::FluidSolver::new(cfg.clone(), &scene.walls, scene.gravity_2d())
-            .context("invalid scene")?;
+            .with_context(|| format!("invalid scene {}", path.display()))?;
     }
-    if scene.particles.is_some() {
-        match scene.dimension {
-            2 => drop(particle_process::build::<particles::Plane>(scene)?),
-            _ => drop(particle_process::build::<particles::Space3>(scene)?),
-        }
+    if let Some(cfg) = &scene.particles {
+        let built = match scene.dimension {
+            2 => cfg.build::<particles::Plane>(&scene.gravity).map(drop),
+            _ => cfg.build::<particles::Space3>(&scene.gravity).map(drop),
+        };
+        built.with_context(|| format!("invalid scene {}", path.display()))?;
     }
     Ok(())
 }
@@ -366,9 +369,12 @@ fn run(args: &RunArgs) -> Result<()> {
         anyhow::bail!("--threads must be at least 1");
     }
     let scene = Scene::load(scene_path)?;
-    check_solvers(&scene)?;
+    check_solvers(&scene, scene_path)?;
     backend.check(&scene)?;
     let out = out.unwrap_or_else(|| Path::new("out").join(scene.name()));
+    if out.exists() && !out.is_dir() {
+        anyhow::bail!("--out {} is a file, not a folder", out.display());
+    }
     std::fs::create_dir_all(&out)
         .with_context(|| format!("creating output folder {}", out.display()))?;
     let stale = remove_previous_outputs(&out)?;

@@ -114,7 +114,7 @@ pub fn run(
     result
 }
 
-/// Builds the particle solver of a scene (also used by `coupler check`).
+/// Builds the particle solver of a scene.
 pub fn build<S: Space>(scene: &Scene) -> Result<Dem<S>> {
     let cfg = scene
         .particles

@@ -32,6 +32,22 @@ kind = "pressure"
 point = [0.5, 0.0]
 "#;
 
+/// `coupler run --quiet [extra] --out DIR/out DIR/<scene>`: (success, standard error).
+fn run_file(dir: &Path, scene: &str, extra: &[&str]) -> (bool, String) {
+    let o = coupler()
+        .args(["run", "--quiet"])
+        .args(extra)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .arg(dir.join(scene))
+        .output()
+        .unwrap();
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
 /// Runs `coupler run` on scene text; returns (success, stderr, output dir).
 fn run_scene(dir: &Path, text: &str) -> (bool, String, PathBuf) {
     common::run_scene(dir, text, &[])
@@ -123,17 +139,8 @@ fn bad_scenes_give_one_clear_error_naming_the_field_and_write_nothing() {
     for (what, text, field) in cases {
         let dir = temp_dir(&what.replace(' ', "_"));
         let (ok, err, out) = if what == "missing file" {
-            let o = coupler()
-                .args(["run", "--quiet", "--out"])
-                .arg(dir.join("out"))
-                .arg(dir.join("nope.toml"))
-                .output()
-                .unwrap();
-            (
-                o.status.success(),
-                String::from_utf8_lossy(&o.stderr).into_owned(),
-                dir.join("out"),
-            )
+            let (ok, err) = run_file(&dir, "nope.toml", &[]);
+            (ok, err, dir.join("out"))
         } else {
             run_scene(&dir, &text)
         };
@@ -251,15 +258,21 @@ fn an_unknown_or_needless_particle_backend_is_an_error() {
         ("yade", "--particles must be native or liggghts"),
         ("liggghts", "no `[particles]` table"),
     ] {
-        let o = coupler()
-            .args(["run", "--quiet", "--particles", backend, "--out"])
-            .arg(dir.join("out"))
-            .arg(dir.join("scene.toml"))
-            .output()
-            .unwrap();
-        assert!(!o.status.success());
-        let err = String::from_utf8_lossy(&o.stderr);
+        let (ok, err) = run_file(&dir, "scene.toml", &["--particles", backend]);
+        assert!(!ok);
         assert!(err.contains(message), "{backend}: {err}");
         assert!(!dir.join("out").exists());
     }
+}
+
+/// An output path that is a file is one error saying so, and the file is left as it was.
+#[test]
+fn an_output_path_that_is_a_file_is_an_error() {
+    let dir = temp_dir("out_is_a_file");
+    std::fs::write(dir.join("scene.toml"), TANK).unwrap();
+    std::fs::write(dir.join("out"), "mine").unwrap();
+    let (ok, err) = run_file(&dir, "scene.toml", &[]);
+    assert!(!ok);
+    assert!(err.contains("is a file, not a folder"), "{err}");
+    assert_eq!(std::fs::read_to_string(dir.join("out")).unwrap(), "mine");
 }
