@@ -273,22 +273,21 @@ fn run_in_process(
     fluid.and(particles)
 }
 
-/// Builds the fluid's initial cloud and the particles once, so that errors found while seeding
-/// (a region outside every wall, overlapping particles, an unstable time step) are reported
-/// before any output exists.
-/// Sets both solvers up from `scene` (read from `path`), which finds what only seeding shows
-/// (overlapping particles, a DEM step too long, fluid outside every wall).
+/// Builds the fluid's initial cloud and the particles of `scene` (read from `path`) once, so
+/// that errors found while seeding (a region outside every wall, overlapping particles, an
+/// unstable time step) are reported, naming the file, before any output exists.
 fn check_solvers(scene: &Scene, path: &Path) -> Result<()> {
+    let invalid = || format!("invalid scene {}", path.display());
     if let Some(cfg) = &scene.fluid {
         fluid::FluidSolver::new(cfg.clone(), &scene.walls, scene.gravity_2d())
-            .with_context(|| format!("invalid scene {}", path.display()))?;
+            .with_context(invalid)?;
     }
-    if let Some(cfg) = &scene.particles {
-        let built = match scene.dimension {
-            2 => cfg.build::<particles::Plane>(&scene.gravity).map(drop),
-            _ => cfg.build::<particles::Space3>(&scene.gravity).map(drop),
-        };
-        built.with_context(|| format!("invalid scene {}", path.display()))?;
+    if scene.particles.is_some() {
+        match scene.dimension {
+            2 => particle_process::build::<particles::Plane>(scene).map(drop),
+            _ => particle_process::build::<particles::Space3>(scene).map(drop),
+        }
+        .with_context(invalid)?;
     }
     Ok(())
 }
@@ -305,34 +304,31 @@ fn remove_previous_outputs(out: &Path) -> Result<usize> {
             .and_then(|r| r.strip_suffix(ext))
             .is_some_and(|n| n.len() == 5 && n.bytes().all(|b| b.is_ascii_digit()))
     };
-    let ours = |dir: &Path, name: &str| {
-        if dir == out {
-            matches!(
-                name,
-                "summary.json" | "series.csv" | "fluid.pvd" | "particles.pvd"
-            )
-        } else {
-            frame(name, "fluid_", ".vtu") || frame(name, "particles_", ".vtp")
-        }
-    };
+    let mut removed = remove_files(out, |n| {
+        matches!(
+            n,
+            "summary.json" | "series.csv" | "fluid.pvd" | "particles.pvd"
+        )
+    })?;
     let vtk = out.join("vtk");
-    let vtk_is_folder = std::fs::symlink_metadata(&vtk).is_ok_and(|m| m.is_dir());
+    if std::fs::symlink_metadata(&vtk).is_ok_and(|m| m.is_dir()) {
+        removed += remove_files(&vtk, |n| {
+            frame(n, "fluid_", ".vtu") || frame(n, "particles_", ".vtp")
+        })?;
+    }
+    Ok(removed)
+}
+
+/// Removes the regular files of `dir` whose names satisfy `ours`; returns how many.
+fn remove_files(dir: &Path, ours: impl Fn(&str) -> bool) -> Result<usize> {
     let mut removed = 0;
-    for dir in [out.to_path_buf(), vtk] {
-        if dir != out && !vtk_is_folder {
-            continue;
-        }
-        let Ok(entries) = std::fs::read_dir(&dir) else {
-            continue;
-        };
-        for entry in entries {
-            let entry = entry.with_context(|| format!("reading {}", dir.display()))?;
-            let is_file = entry.file_type().is_ok_and(|t| t.is_file());
-            if is_file && entry.file_name().to_str().is_some_and(|n| ours(&dir, n)) {
-                std::fs::remove_file(entry.path())
-                    .with_context(|| format!("removing {}", entry.path().display()))?;
-                removed += 1;
-            }
+    for entry in std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))? {
+        let entry = entry.with_context(|| format!("reading {}", dir.display()))?;
+        let is_file = entry.file_type().is_ok_and(|t| t.is_file());
+        if is_file && entry.file_name().to_str().is_some_and(&ours) {
+            std::fs::remove_file(entry.path())
+                .with_context(|| format!("removing {}", entry.path().display()))?;
+            removed += 1;
         }
     }
     Ok(removed)

@@ -120,7 +120,7 @@ pub fn build<S: Space>(scene: &Scene) -> Result<Dem<S>> {
         .particles
         .as_ref()
         .context("the scene has no particles")?;
-    cfg.build::<S>(&scene.gravity).context("invalid scene")
+    Ok(cfg.build::<S>(&scene.gravity)?)
 }
 
 /// The native DEM advancing itself.
@@ -171,7 +171,7 @@ fn run_in<'a, S: Space>(
         .particles
         .as_ref()
         .context("the scene has no particles")?;
-    let mut dem = build::<S>(scene)?;
+    let mut dem = build::<S>(scene).context("invalid scene")?;
     let mut advance = make_advance(&dem)?;
     let names = scene.probe_names();
     let name_refs: Vec<&str> = names.iter().map(String::as_str).collect();

@@ -289,7 +289,8 @@ pub fn seed(cfg: &FluidConfig, walls: &[WallConfig], gravity: Vec2) -> Result<No
     Ok(nodes)
 }
 
-fn bounding_box<'a>(pts: impl Iterator<Item = &'a Vec2>) -> (Vec2, Vec2) {
+/// The smallest axis-aligned box holding `pts` (lower, upper corner).
+pub(crate) fn bounding_box<'a>(pts: impl Iterator<Item = &'a Vec2>) -> (Vec2, Vec2) {
     let mut lo = Vec2::repeat(f64::INFINITY);
     let mut hi = Vec2::repeat(f64::NEG_INFINITY);
     for p in pts {

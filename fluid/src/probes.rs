@@ -85,15 +85,12 @@ impl FluidProbe {
             && walls.iter().all(|w| w.velocity == [0.0, 0.0])
             && gravity[0] == 0.0
             && gravity[1] < 0.0;
-        let points = walls.iter().flat_map(|w| w.polyline.iter());
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for p in points {
-            for k in 0..2 {
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
-            }
-        }
-        let box_text = || format!("x {} to {} m, y from {} m", lo[0], hi[0], lo[1]);
+        let corners: Vec<Vec2> = walls
+            .iter()
+            .flat_map(|w| w.polyline.iter().map(|p| Vec2::new(p[0], p[1])))
+            .collect();
+        let (lo, hi) = crate::nodes::bounding_box(corners.iter());
+        let box_text = || format!("x {} to {} m, y from {} m", lo.x, hi.x, lo.y);
         match self {
             FluidProbe::FrontX {
                 min_depth, origin, ..
@@ -112,7 +109,7 @@ impl FluidProbe {
                 if !point.iter().all(|c| c.is_finite()) {
                     return bad("point", format!("must be finite, got {point:?}"));
                 }
-                if fixed && !(lo[0] <= point[0] && point[0] <= hi[0] && lo[1] <= point[1]) {
+                if fixed && !(lo.x <= point[0] && point[0] <= hi.x && lo.y <= point[1]) {
                     return bad(
                         "point",
                         format!(
@@ -129,7 +126,7 @@ impl FluidProbe {
                 if !origin.is_finite() {
                     return bad("origin", format!("must be finite, got {origin}"));
                 }
-                if fixed && !(lo[0] <= *x && *x <= hi[0]) {
+                if fixed && !(lo.x <= *x && *x <= hi.x) {
                     return bad(
                         "x",
                         format!(
