@@ -57,6 +57,14 @@ fn settling_disc_reaches_the_correlation_terminal_velocity_over_either_transport
     assert_eq!(summary["particle_count"], 1);
     assert!(summary["newton_iterations"]["median"].as_f64().unwrap() <= 5.0);
     assert!(summary["phase_seconds"]["exchange"].as_f64().unwrap() > 0.0);
+    // Issue 2's bounds for the water: below 1% in all and 0.1% in one remesh. The tank's free
+    // surface meets both walls level with a wall node; without the hysteresis of the wall rules
+    // (`remesh.wall_contact_hysteresis`) the corners flip in and out, 0.67-1.6% in one remesh.
+    let volume = &summary["fluid_volume"];
+    let conservation = volume["max_conservation_error"].as_f64().unwrap();
+    let remesh = volume["max_remesh_relative_change"].as_f64().unwrap();
+    println!("settling disc: water volume {conservation:.2e}, largest remesh {remesh:.2e}");
+    assert!(conservation < 1e-2 && remesh < 1e-3);
     assert!(shm.join("particles.pvd").exists() && shm.join("fluid.pvd").exists());
     // Both solvers in one process over channels: the same series bit for bit.
     let (ok, err, local) = run(&dir, &text, &["--transport", "local"]);

@@ -197,6 +197,10 @@ pub struct RemeshParams {
     /// becomes fluid) only when the fluid node is within this distance (× h) of it; 0 wets any
     /// segment the alpha shape reaches.
     pub wetting_distance: f64,
+    /// A contact triangle at a steep wall (more than 45° from horizontal) that was wet in the
+    /// previous mesh stays fluid while it fails the wall rules by less than this fraction of the
+    /// edge length (see `mesh::alpha_shape`); 0 for none.
+    pub wall_contact_hysteresis: f64,
     /// Volume control (see `mesh::volume_control`): a remesh keeps the fluid volume by adding
     /// free-surface triangles with a circumradius up to this (× h, above `alpha`) or removing
     /// free-surface triangles; 0 turns it off.
@@ -218,6 +222,7 @@ impl Default for RemeshParams {
             insert_radius: 0.9,
             skip_displacement: 1e-3,
             wetting_distance: 0.5,
+            wall_contact_hysteresis: 0.25,
             volume_control_radius: 1.5,
             volume_control_reach: 2.0,
         }
@@ -316,6 +321,10 @@ impl FluidConfig {
         positive("fluid.remesh.insert_radius", m.insert_radius)?;
         non_negative("fluid.remesh.skip_displacement", m.skip_displacement)?;
         non_negative("fluid.remesh.wetting_distance", m.wetting_distance)?;
+        non_negative(
+            "fluid.remesh.wall_contact_hysteresis",
+            m.wall_contact_hysteresis,
+        )?;
         if m.insert_radius >= m.alpha {
             return bad(
                 "remesh.insert_radius",

@@ -631,9 +631,10 @@ impl FluidSolver {
             stands_for.retain(|_| *k.next().unwrap());
         }
         let wetted = std::mem::take(&mut self.mesh.wetted);
-        let wetting = (params.wetting_distance > 0.0).then_some(crate::mesh::Wetting {
+        let wetting = Some(crate::mesh::Wetting {
             previously_wetted: &wetted,
-            distance: params.wetting_distance * h,
+            distance: (params.wetting_distance > 0.0).then_some(params.wetting_distance * h),
+            hysteresis: params.wall_contact_hysteresis,
         });
         let control = (params.volume_control_radius > 0.0).then_some(VolumeControl {
             target,

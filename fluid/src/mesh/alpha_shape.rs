@@ -20,6 +20,21 @@
 //! horizontal) that was dry in the previous mesh is therefore wetted only by a free-surface fluid
 //! node within `wetting_distance · h` of it.
 //!
+//! Hysteresis at steep walls (`remesh.wall_contact_hysteresis`): where a free surface meets a
+//! vertical wall level with a wall node, the projection tests above are decided by a hair. The
+//! fluid node beside the top wall node projects onto the end of the wall edge below it, or the
+//! wall node onto the end of the fluid edge beside it, so a drift of a few thousandths of h turns a
+//! wetted triangle of about h²/2 into a dry one and back (measured: `cases/settling_disc.toml`, 5
+//! spacings across, lost 2.3% of its water in such jumps, up to 1.6% in one remesh). A contact
+//! triangle at a steep wall (more than 45° from horizontal) whose wall segment was wet in the
+//! previous mesh (for a single wall node: one of its steep segments) is therefore kept while its
+//! projection falls outside the edge by less than the hysteresis, as a fraction of the edge
+//! length; a dry one must project within it. The spike test stays exact: with the same margin
+//! on it, the water of the dam break's draining column hung on the left wall up to 2.5 h above
+//! the strict rule's (residual-height RMS 0.023 against 0.016). Floor-like segments get no
+//! margin: there it keeps the one-node film at a dam break's front attached longer (measured:
+//! front up to 28% ahead of the experiment, against 22%).
+//!
 //! Conversely, a triangle of three wall nodes is fluid when it shares an edge that is not a wall
 //! segment with a fluid triangle: it fills a concave corner of the container (the corner square
 //! of a tank splits into two triangles either way; without this rule which half is fluid is
@@ -81,8 +96,22 @@ pub fn fluid_triangles_and_pool(
         surface[s.a as usize] = true;
         surface[s.b as usize] = true;
     }
-    let tol = 1e-9 * max_radius;
-    let wetted = |t: &[u32; 3]| wall_contact_is_wetted(nodes, &surface, t, up, tol, wetting);
+    // Wall nodes (seeded first) with a steep segment wet in the previous mesh.
+    let mut wet_steep = vec![false; nodes.len()];
+    for &(a, b) in wetting.map_or(&[][..], |w| w.previously_wetted) {
+        if is_steep(x[a as usize], x[b as usize], up) {
+            wet_steep[a as usize] = true;
+            wet_steep[b as usize] = true;
+        }
+    }
+    let rules = WallRules {
+        surface: &surface,
+        wet_steep: &wet_steep,
+        up,
+        tol: 1e-9 * max_radius,
+        wetting,
+    };
+    let wetted = |t: &[u32; 3]| wall_contact_is_wetted(nodes, &rules, t);
     let mut fluid: Vec<[u32; 3]> = alpha.into_iter().filter(|t| wetted(t)).collect();
     pool.retain(|t| wetted(t));
     fill_wall_corners(nodes, triangles, max_radius, &mut fluid);
@@ -128,21 +157,34 @@ fn fill_wall_corners(
     }
 }
 
+/// Is the segment a → b more than 45° from horizontal?
+fn is_steep(a: Vec2, b: Vec2, up: Vec2) -> bool {
+    (b - a).normalize().dot(&up).abs() >= std::f64::consts::FRAC_1_SQRT_2
+}
+
+/// What [`wall_contact_is_wetted`] judges a triangle against.
+struct WallRules<'a> {
+    /// Per node: on the free surface of the alpha triangles?
+    surface: &'a [bool],
+    /// Per node: a wall node with a steep segment wet in the previous mesh?
+    wet_steep: &'a [bool],
+    /// Unit vector against gravity.
+    up: Vec2,
+    /// Height tolerance of the spike test, m.
+    tol: f64,
+    wetting: Option<super::Wetting<'a>>,
+}
+
 /// For a triangle with one or two wall nodes whose fluid nodes are all on the free surface:
 /// does the wall part lie opposite the fluid part (a fluid node over the wall edge, or the wall
 /// node under the fluid edge)? If not, the triangle spans dry wall ahead of a front or above a
 /// free surface, and the alpha shape would "wet" it before any fluid arrives (measured: a steady
 /// volume gain at the toe of a dam break). With two wall nodes, the fluid node must also not lie
-/// below the middle of the wall edge (the wall spike above a free surface).
-fn wall_contact_is_wetted(
-    nodes: &Nodes,
-    surface: &[bool],
-    t: &[u32; 3],
-    up: Vec2,
-    tol: f64,
-    wetting: Option<super::Wetting>,
-) -> bool {
-    let x = &nodes.x;
+/// below the middle of the wall edge (the wall spike above a free surface). At a steep wall that
+/// was wet the projection allows the hysteresis (module documentation).
+fn wall_contact_is_wetted(nodes: &Nodes, rules: &WallRules, t: &[u32; 3]) -> bool {
+    let (x, surface, up, wetting) = (&nodes.x, rules.surface, rules.up, rules.wetting);
+    let hysteresis = wetting.map_or(0.0, |w| w.hysteresis);
     let idx = t.map(|i| i as usize);
     let fluid: Vec<usize> = idx.iter().copied().filter(|&i| nodes.is_fluid(i)).collect();
     let walls: Vec<usize> = idx
@@ -153,31 +195,33 @@ fn wall_contact_is_wetted(
     if walls.is_empty() || fluid.iter().any(|&f| !surface[f]) {
         return true;
     }
-    let projects_within = |p: Vec2, a: Vec2, b: Vec2| {
+    // Does p project onto the segment a → b, extended by `margin` of its length at both ends?
+    let projects_within = |p: Vec2, a: Vec2, b: Vec2, margin: f64| {
         let e = b - a;
         let s = (p - a).dot(&e) / e.norm_squared();
-        (-1e-6..=1.0 + 1e-6).contains(&s)
+        (-1e-6 - margin..=1.0 + 1e-6 + margin).contains(&s)
     };
     match (fluid.as_slice(), walls.as_slice()) {
         ([f], [w0, w1]) => {
-            let mid = 0.5 * (x[*w0] + x[*w1]);
+            let (a, b) = (x[*w0], x[*w1]);
+            let mid = 0.5 * (a + b);
             let edge = ((*w0).min(*w1) as u32, (*w0).max(*w1) as u32);
-            let floor_like =
-                ((x[*w1] - x[*w0]).normalize().dot(&up)).abs() < std::f64::consts::FRAC_1_SQRT_2;
-            let dry_and_far = floor_like
-                && wetting.is_some_and(|w| {
-                    w.previously_wetted.binary_search(&edge).is_err()
-                        && crate::nodes::WallSegment {
-                            a: x[*w0],
-                            b: x[*w1],
-                            wall: 0,
-                        }
-                        .distance(x[*f])
-                            > w.distance
+            let was_wet = wetting.is_some_and(|w| w.previously_wetted.binary_search(&edge).is_ok());
+            let steep = is_steep(a, b, up);
+            let margin = if steep && was_wet { hysteresis } else { 0.0 };
+            let dry_and_far = !steep
+                && !was_wet
+                && wetting.and_then(|w| w.distance).is_some_and(|d| {
+                    crate::nodes::WallSegment { a, b, wall: 0 }.distance(x[*f]) > d
                 });
-            projects_within(x[*f], x[*w0], x[*w1]) && (x[*f] - mid).dot(&up) > tol && !dry_and_far
+            projects_within(x[*f], a, b, margin)
+                && (x[*f] - mid).dot(&up) > rules.tol
+                && !dry_and_far
         }
-        ([f0, f1], [w]) => projects_within(x[*w], x[*f0], x[*f1]),
+        ([f0, f1], [w]) => {
+            let margin = if rules.wet_steep[*w] { hysteresis } else { 0.0 };
+            projects_within(x[*w], x[*f0], x[*f1], margin)
+        }
         _ => true,
     }
 }
@@ -302,7 +346,8 @@ mod tests {
             let previously_wetted = [(0u32, 1u32)];
             let wetting = Wetting {
                 previously_wetted: &previously_wetted,
-                distance: 0.5,
+                distance: Some(0.5),
+                hysteresis: 0.0,
             };
             let m = Mesh::build(&n, 1.0, 1.2, UP, Some(wetting), None);
             assert_eq!(
@@ -311,6 +356,82 @@ mod tests {
                 "fluid node at height {y}"
             );
         }
+    }
+
+    #[test]
+    fn a_wet_steep_wall_keeps_its_contact_triangle_within_the_hysteresis() {
+        use crate::mesh::Wetting;
+        // Floor (-1, 0) … (1, 0), right wall x = 1 up to y = 3; fluid at x = -1, 0 on y = 1 and
+        // the surface node beside the wall's node (1, 2) at (0.1, 2.05): it projects onto the
+        // wall edge (1, 1)–(1, 2) at 1.05 of its length, so the triangle of that edge and the
+        // node (area 0.45) fails the strict projection test by 5% of the edge.
+        let mut n = Nodes::default();
+        let pts = [
+            (-1.0, 0.0),
+            (0.0, 0.0),
+            (1.0, 0.0),
+            (1.0, 1.0),
+            (1.0, 2.0),
+            (1.0, 3.0),
+        ];
+        wall(&mut n, &pts);
+        for (x, y) in [(-1.0, 1.0), (0.0, 1.0), (-1.0, 2.0), (0.1, 2.05)] {
+            fluid(&mut n, x, y);
+        }
+        let edge = (3u32, 4u32);
+        let wet = [edge];
+        let build = |previously_wetted: &[(u32, u32)], hysteresis: f64| {
+            let wetting = Wetting {
+                previously_wetted,
+                distance: Some(0.5),
+                hysteresis,
+            };
+            Mesh::build(&n, 1.0, 1.2, UP, Some(wetting), None)
+        };
+        // Wet before and within the hysteresis: kept.
+        let kept = build(&wet, 0.25);
+        assert!(kept.wetted.contains(&edge));
+        // Dry before, or no hysteresis: the strict test drops it, 0.45 less fluid.
+        for m in [build(&[], 0.25), build(&wet, 0.0)] {
+            assert!(!m.wetted.contains(&edge));
+            assert!((kept.volume(&n.x) - m.volume(&n.x) - 0.45).abs() < 1e-12);
+        }
+        // A lone surface node beside the wet wall edge (1, 0)–(1, 1): kept up to 1.25 of the
+        // edge, dropped beyond.
+        for (y, kept) in [(1.2, true), (1.3, false)] {
+            let mut n = Nodes::default();
+            wall(&mut n, &[(1.0, 0.0), (1.0, 1.0)]);
+            fluid(&mut n, 0.3, y);
+            let wetting = Wetting {
+                previously_wetted: &[(0, 1)],
+                distance: Some(0.5),
+                hysteresis: 0.25,
+            };
+            let m = Mesh::build(&n, 1.0, 1.2, UP, Some(wetting), None);
+            assert_eq!(
+                m.elements.len(),
+                usize::from(kept),
+                "fluid node at height {y}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_floor_gets_no_hysteresis() {
+        use crate::mesh::Wetting;
+        // Floor 0, 1, 2 and a fluid node at (2.1, 0.4), beyond the end of the wet segment
+        // (1, 2) by 10% of its length: dropped with or without hysteresis.
+        let mut n = Nodes::default();
+        wall(&mut n, &[(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)]);
+        fluid(&mut n, 2.1, 0.4);
+        let wet = [(1u32, 2u32)];
+        let wetting = Wetting {
+            previously_wetted: &wet,
+            distance: Some(0.5),
+            hysteresis: 0.25,
+        };
+        let m = Mesh::build(&n, 1.0, 1.2, UP, Some(wetting), None);
+        assert!(m.elements.is_empty());
     }
 
     #[test]

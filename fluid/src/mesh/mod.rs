@@ -41,14 +41,19 @@ pub struct Mesh {
     pub control: ControlReport,
 }
 
-/// How a dry wall segment becomes wetted: only when a free-surface fluid node comes within
-/// `distance` of it (see [`alpha_shape`]).
+/// What the alpha shape's wall rules take from the previous mesh (see [`alpha_shape`]): a dry
+/// floor-like segment is wetted only when a free-surface fluid node comes within `distance` of
+/// it, and a steep segment that was wet keeps its contact triangles within `hysteresis`.
 #[derive(Debug, Clone, Copy)]
 pub struct Wetting<'a> {
     /// Wall segments wetted in the previous mesh.
     pub previously_wetted: &'a [(u32, u32)],
-    /// Largest distance, m, of a free-surface node from a dry wall segment that wets it.
-    pub distance: f64,
+    /// Largest distance, m, of a free-surface node from a dry floor-like wall segment that wets
+    /// it; `None`: the alpha shape wets any segment it reaches.
+    pub distance: Option<f64>,
+    /// How far, as a fraction of the edge the rule measures along, a contact triangle at a
+    /// steep wall that was wet may fail the wall rules and stay fluid; 0 for none.
+    pub hysteresis: f64,
 }
 
 impl Mesh {
