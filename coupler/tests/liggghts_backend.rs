@@ -181,7 +181,7 @@ fn mean_over(out: &Path, name: &str, from: f64, to: f64) -> f64 {
 /// The coupled cases with the particles in LIGGGHTS (fluid forces linearized at each
 /// particle's last iterate, applied at every LIGGGHTS sub-step; rollback by restart): the
 /// settling disc's terminal velocity over 0.3–0.6 s and the suspension's mean settling velocity
-/// over 0.08–0.18 s within 1% of the native backend (measured: +0.002% and −0.04%), and both
+/// over 0.08–0.18 s within 1% of the native backend (measured: −0.001% and −0.04%), and both
 /// runs' Newton iterations median ≤ 5.
 #[test]
 fn coupled_cases_agree_across_backends() {
