@@ -117,6 +117,14 @@ fn bad_scenes_give_one_clear_error_naming_the_field_and_write_nothing() {
             "fluid.remesh.volume_control_reach",
         ),
         (
+            "wall-contact hysteresis of a whole edge",
+            TANK.replace(
+                "viscosity = 1.0e-3",
+                "viscosity = 1.0e-3\nremesh = { wall_contact_hysteresis = 1.0 }",
+            ),
+            "fluid.remesh.wall_contact_hysteresis",
+        ),
+        (
             "pressure probe beside the tank",
             TANK.replace("point = [0.5, 0.0]", "point = [5.0, 0.0]"),
             "probes[0].point",

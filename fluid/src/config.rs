@@ -198,8 +198,8 @@ pub struct RemeshParams {
     /// segment the alpha shape reaches.
     pub wetting_distance: f64,
     /// A contact triangle at a steep wall (more than 45° from horizontal) that was wet in the
-    /// previous mesh stays fluid while it fails the wall rules by less than this fraction of the
-    /// edge length (see `mesh::alpha_shape`); 0 for none.
+    /// previous mesh stays fluid while it fails the projection test of the wall rules by less
+    /// than this fraction of the edge length (see `mesh::alpha_shape`); 0 for none, at most 0.5.
     pub wall_contact_hysteresis: f64,
     /// Volume control (see `mesh::volume_control`): a remesh keeps the fluid volume by adding
     /// free-surface triangles with a circumradius up to this (× h, above `alpha`) or removing
@@ -325,6 +325,15 @@ impl FluidConfig {
             "fluid.remesh.wall_contact_hysteresis",
             m.wall_contact_hysteresis,
         )?;
+        if m.wall_contact_hysteresis > 0.5 {
+            return bad(
+                "remesh.wall_contact_hysteresis",
+                format!(
+                    "must be at most 0.5 (a fraction of the edge; beyond half an edge the triangle belongs to the next wall segment), got {}",
+                    m.wall_contact_hysteresis
+                ),
+            );
+        }
         if m.insert_radius >= m.alpha {
             return bad(
                 "remesh.insert_radius",

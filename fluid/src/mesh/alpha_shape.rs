@@ -25,7 +25,8 @@
 //! fluid node beside the top wall node projects onto the end of the wall edge below it, or the
 //! wall node onto the end of the fluid edge beside it, so a drift of a few thousandths of h turns a
 //! wetted triangle of about h²/2 into a dry one and back (measured: `cases/settling_disc.toml`, 5
-//! spacings across, lost 2.3% of its water in such jumps, up to 1.6% in one remesh). A contact
+//! spacings across, ended 2.3% short of its water (3.2% at most) from such jumps, up to 1.6% in
+//! one remesh). A contact
 //! triangle at a steep wall (more than 45° from horizontal) whose wall segment was wet in the
 //! previous mesh (for a single wall node: one of its steep segments) is therefore kept while its
 //! projection falls outside the edge by less than the hysteresis, as a fraction of the edge
@@ -33,7 +34,9 @@
 //! on it, the water of the dam break's draining column hung on the left wall up to 2.5 h above
 //! the strict rule's (residual-height RMS 0.023 against 0.016). Floor-like segments get no
 //! margin: there it keeps the one-node film at a dam break's front attached longer (measured:
-//! front up to 28% ahead of the experiment, against 22%).
+//! front up to 28% ahead of the experiment, against 22%). A triangle with a single wall node
+//! gets it when one of that node's steep segments was wet, so at a corner node between a floor
+//! and a wet wall it applies on the floor's side too (one node per corner).
 //!
 //! Conversely, a triangle of three wall nodes is fluid when it shares an edge that is not a wall
 //! segment with a fluid triangle: it fills a concave corner of the container (the corner square
@@ -414,6 +417,34 @@ mod tests {
                 "fluid node at height {y}"
             );
         }
+    }
+
+    #[test]
+    fn a_wall_node_of_a_wet_steep_segment_keeps_its_triangle_within_the_hysteresis() {
+        use crate::mesh::Wetting;
+        // Wall x = 1 from y = 0 to 3; the surface edge from (0.1, 1.15) up to (-0.9, 1.85) slopes
+        // down towards the wall, whose node (1, 2) projects onto it at -0.205 of its length.
+        let mut n = Nodes::default();
+        wall(&mut n, &[(1.0, 0.0), (1.0, 1.0), (1.0, 2.0), (1.0, 3.0)]);
+        fluid(&mut n, 0.1, 1.15);
+        fluid(&mut n, -0.9, 1.85);
+        let has_corner = |previously_wetted: &[(u32, u32)], hysteresis: f64| {
+            let wetting = Wetting {
+                previously_wetted,
+                distance: Some(0.5),
+                hysteresis,
+            };
+            let m = Mesh::build(&n, 1.0, 1.2, UP, Some(wetting), None);
+            m.elements.iter().any(|e| {
+                let mut s = *e;
+                s.sort_unstable();
+                s == [2, 4, 5]
+            })
+        };
+        assert!(has_corner(&[(1, 2)], 0.25));
+        assert!(!has_corner(&[(1, 2)], 0.0));
+        assert!(!has_corner(&[], 0.25));
+        assert!(!has_corner(&[(1, 2)], 0.2));
     }
 
     #[test]

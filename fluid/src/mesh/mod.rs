@@ -52,7 +52,7 @@ pub struct Wetting<'a> {
     /// it; `None`: the alpha shape wets any segment it reaches.
     pub distance: Option<f64>,
     /// How far, as a fraction of the edge the rule measures along, a contact triangle at a
-    /// steep wall that was wet may fail the wall rules and stay fluid; 0 for none.
+    /// steep wall that was wet may fail the projection test and stay fluid; 0 for none.
     pub hysteresis: f64,
 }
 
