@@ -400,8 +400,9 @@ mod tests {
             assert!((kept.volume(&n.x) - m.volume(&n.x) - 0.45).abs() < 1e-12);
         }
         // A lone surface node beside the wet wall edge (1, 0)–(1, 1): kept up to 1.25 of the
-        // edge, dropped beyond.
-        for (y, kept) in [(1.2, true), (1.3, false)] {
+        // edge, dropped beyond; and below the edge's middle dropped however little (the spike
+        // test has no margin).
+        for (y, kept) in [(1.2, true), (1.3, false), (0.45, false), (0.55, true)] {
             let mut n = Nodes::default();
             wall(&mut n, &[(1.0, 0.0), (1.0, 1.0)]);
             fluid(&mut n, 0.3, y);
