@@ -68,13 +68,13 @@
 //! front's speed. An element is distorted in one step by the motion of its own nodes, so the
 //! default takes the smallest l^e / |v|_e over the elements, |v|_e the largest speed of its nodes,
 //! which is never smaller than the paper's step (the wall limit Δt_b is the paper's either way).
-//! Measured on the dam break at a/40 to t = 1 s: 1,374 steps against 2,307 with `"global"` (the
-//! paper's step is 1.7 times smaller on average), with conservation 0.016% and the largest remesh
-//! jump 0.016% in both, Newton mean 3.45 against 3.19; the front speed −1.1% against −5.6%, both
-//! within the spread of the default's runs at cfl 0.9–1.1. What the run-up jet throws over the
-//! far wall by t = 1 s may depend on the rule (median 2.4% of the water per element, 0.9%
-//! global, five runs each, a suggestive but not established difference; neither converged in
-//! Δt): validation/README.md, "Which Remark 9 step".
+//! Measured on the dam break at a/40 to t = 1 s (before the wall rules' hysteresis): 1,374 steps
+//! against 2,307 with `"global"` (the paper's step is 1.7 times smaller on average), with
+//! conservation 0.016% and the largest remesh jump 0.016% in both, Newton mean 3.45 against
+//! 3.19; the front speed −1.1% against −5.6%, both within the spread of the default's runs at
+//! cfl 0.9–1.1. What the run-up jet throws over the far wall by t = 1 s may depend on the rule
+//! (median 2.4% of the water per element, 0.9% global, five runs each, a suggestive but not
+//! established difference; neither converged in Δt): validation/README.md, "Which Remark 9 step".
 //!
 //! Two smaller choices are documented where they are made: Box 1's free-surface terms of f_p are
 //! off by default (`free_surface_terms`, measured in validation/README.md), and the reference

@@ -189,12 +189,11 @@ fn wall_contact_is_wetted(nodes: &Nodes, rules: &WallRules, t: &[u32; 3]) -> boo
     let (x, surface, up, wetting) = (&nodes.x, rules.surface, rules.up, rules.wetting);
     let hysteresis = wetting.map_or(0.0, |w| w.hysteresis);
     let idx = t.map(|i| i as usize);
-    let fluid: Vec<usize> = idx.iter().copied().filter(|&i| nodes.is_fluid(i)).collect();
-    let walls: Vec<usize> = idx
-        .iter()
-        .copied()
-        .filter(|&i| !nodes.is_fluid(i))
-        .collect();
+    // The fluid nodes first, then the wall nodes (no allocation: this runs for every triangle).
+    let mut sorted = idx;
+    sorted.sort_by_key(|&i| !nodes.is_fluid(i));
+    let n_fluid = sorted.iter().filter(|&&i| nodes.is_fluid(i)).count();
+    let (fluid, walls) = sorted.split_at(n_fluid);
     if walls.is_empty() || fluid.iter().any(|&f| !surface[f]) {
         return true;
     }
@@ -204,7 +203,7 @@ fn wall_contact_is_wetted(nodes: &Nodes, rules: &WallRules, t: &[u32; 3]) -> boo
         let s = (p - a).dot(&e) / e.norm_squared();
         (-1e-6 - margin..=1.0 + 1e-6 + margin).contains(&s)
     };
-    match (fluid.as_slice(), walls.as_slice()) {
+    match (fluid, walls) {
         ([f], [w0, w1]) => {
             let (a, b) = (x[*w0], x[*w1]);
             let mid = 0.5 * (a + b);
@@ -285,6 +284,17 @@ mod tests {
         nodes.push(Vec2::new(x, y), Vec2::zeros(), 0.0, NodeKind::Fluid);
     }
 
+    /// The mesh of `n` (h = 1, α = 1.2) after one whose wetted wall segments were
+    /// `previously_wetted`, with a wetting distance of 0.5 and the given hysteresis.
+    fn build_after(n: &Nodes, previously_wetted: &[(u32, u32)], hysteresis: f64) -> Mesh {
+        let wetting = crate::mesh::Wetting {
+            previously_wetted,
+            distance: Some(0.5),
+            hysteresis,
+        };
+        Mesh::build(n, 1.0, 1.2, UP, Some(wetting), None)
+    }
+
     /// Tank corner: left wall x = 0 up to y = 3, floor y = 0; fluid on the unit lattice
     /// 1 ≤ x ≤ 3, 1 ≤ y ≤ 2 (plus x = 1..3 on y = 1, 2), free surface at y = 2.
     fn corner_tank() -> Nodes {
@@ -340,19 +350,12 @@ mod tests {
 
     #[test]
     fn a_dry_floor_segment_is_wetted_only_by_a_close_surface_node() {
-        use crate::mesh::Wetting;
         // Floor 0, 1, 2; a fluid node over segment (1, 2) at height y; segment (0, 1) was wet.
         for (y, wetted) in [(0.8, false), (0.4, true)] {
             let mut n = Nodes::default();
             wall(&mut n, &[(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)]);
             fluid(&mut n, 1.5, y);
-            let previously_wetted = [(0u32, 1u32)];
-            let wetting = Wetting {
-                previously_wetted: &previously_wetted,
-                distance: Some(0.5),
-                hysteresis: 0.0,
-            };
-            let m = Mesh::build(&n, 1.0, 1.2, UP, Some(wetting), None);
+            let m = build_after(&n, &[(0, 1)], 0.0);
             assert_eq!(
                 m.wetted.contains(&(1, 2)),
                 wetted,
@@ -363,7 +366,6 @@ mod tests {
 
     #[test]
     fn a_wet_steep_wall_keeps_its_contact_triangle_within_the_hysteresis() {
-        use crate::mesh::Wetting;
         // Floor (-1, 0) … (1, 0), right wall x = 1 up to y = 3; fluid at x = -1, 0 on y = 1 and
         // the surface node beside the wall's node (1, 2) at (0.1, 2.05): it projects onto the
         // wall edge (1, 1)–(1, 2) at 1.05 of its length, so the triangle of that edge and the
@@ -383,13 +385,8 @@ mod tests {
         }
         let edge = (3u32, 4u32);
         let wet = [edge];
-        let build = |previously_wetted: &[(u32, u32)], hysteresis: f64| {
-            let wetting = Wetting {
-                previously_wetted,
-                distance: Some(0.5),
-                hysteresis,
-            };
-            Mesh::build(&n, 1.0, 1.2, UP, Some(wetting), None)
+        let build = |previously_wetted: &[(u32, u32)], hysteresis| {
+            build_after(&n, previously_wetted, hysteresis)
         };
         // Wet before and within the hysteresis: kept.
         let kept = build(&wet, 0.25);
@@ -406,12 +403,7 @@ mod tests {
             let mut n = Nodes::default();
             wall(&mut n, &[(1.0, 0.0), (1.0, 1.0)]);
             fluid(&mut n, 0.3, y);
-            let wetting = Wetting {
-                previously_wetted: &[(0, 1)],
-                distance: Some(0.5),
-                hysteresis: 0.25,
-            };
-            let m = Mesh::build(&n, 1.0, 1.2, UP, Some(wetting), None);
+            let m = build_after(&n, &[(0, 1)], 0.25);
             assert_eq!(
                 m.elements.len(),
                 usize::from(kept),
@@ -422,20 +414,14 @@ mod tests {
 
     #[test]
     fn a_wall_node_of_a_wet_steep_segment_keeps_its_triangle_within_the_hysteresis() {
-        use crate::mesh::Wetting;
         // Wall x = 1 from y = 0 to 3; the surface edge from (0.1, 1.15) up to (-0.9, 1.85) slopes
         // down towards the wall, whose node (1, 2) projects onto it at -0.205 of its length.
         let mut n = Nodes::default();
         wall(&mut n, &[(1.0, 0.0), (1.0, 1.0), (1.0, 2.0), (1.0, 3.0)]);
         fluid(&mut n, 0.1, 1.15);
         fluid(&mut n, -0.9, 1.85);
-        let has_corner = |previously_wetted: &[(u32, u32)], hysteresis: f64| {
-            let wetting = Wetting {
-                previously_wetted,
-                distance: Some(0.5),
-                hysteresis,
-            };
-            let m = Mesh::build(&n, 1.0, 1.2, UP, Some(wetting), None);
+        let has_corner = |previously_wetted: &[(u32, u32)], hysteresis| {
+            let m = build_after(&n, previously_wetted, hysteresis);
             m.elements.iter().any(|e| {
                 let mut s = *e;
                 s.sort_unstable();
@@ -450,20 +436,12 @@ mod tests {
 
     #[test]
     fn a_floor_gets_no_hysteresis() {
-        use crate::mesh::Wetting;
         // Floor 0, 1, 2 and a fluid node at (2.1, 0.4), beyond the end of the wet segment
         // (1, 2) by 10% of its length: dropped with or without hysteresis.
         let mut n = Nodes::default();
         wall(&mut n, &[(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)]);
         fluid(&mut n, 2.1, 0.4);
-        let wet = [(1u32, 2u32)];
-        let wetting = Wetting {
-            previously_wetted: &wet,
-            distance: Some(0.5),
-            hysteresis: 0.25,
-        };
-        let m = Mesh::build(&n, 1.0, 1.2, UP, Some(wetting), None);
-        assert!(m.elements.is_empty());
+        assert!(build_after(&n, &[(1, 2)], 0.25).elements.is_empty());
     }
 
     #[test]
