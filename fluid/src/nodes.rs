@@ -200,22 +200,22 @@ pub fn wall_segments(walls: &[WallConfig]) -> Vec<WallSegment> {
     out
 }
 
-/// Seeds the initial cloud: wall nodes along every wall polyline at spacing ≈ h, then fluid
+/// Seeds the initial cloud: wall nodes along every wall polyline at spacing ≈ h, in step with
+/// the fluid regions ([`wall_node_positions`]), then fluid
 /// nodes on a lattice of spacing h in every region (skipping lattice points on a wall or already
 /// taken by an earlier region), with the initial pressure of the scene.
 pub fn seed(cfg: &FluidConfig, walls: &[WallConfig], gravity: Vec2) -> Result<Nodes, FluidError> {
     let h = cfg.spacing;
     let mut nodes = Nodes::default();
     let mut grid = PointHash::new(h);
+    let region_vertices: Vec<Vec2> = cfg.regions.iter().flat_map(region_vertices).collect();
     for (w, wall) in walls.iter().enumerate() {
         let v = Vec2::new(wall.velocity[0], wall.velocity[1]);
         let mut previous: Option<usize> = None;
         for seg in wall.polyline.windows(2) {
             let a = Vec2::new(seg[0][0], seg[0][1]);
             let b = Vec2::new(seg[1][0], seg[1][1]);
-            let n = ((b - a).norm() / h).round().max(1.0) as usize;
-            for k in 0..=n {
-                let x = a + (b - a) * (k as f64 / n as f64);
+            for x in wall_node_positions(a, b, &region_vertices, h) {
                 let existing = grid.nearest_within(&nodes.x, x, 0.25 * h);
                 let index = match existing {
                     Some(i) => i,
@@ -289,6 +289,64 @@ pub fn seed(cfg: &FluidConfig, walls: &[WallConfig], gravity: Vec2) -> Result<No
     Ok(nodes)
 }
 
+/// The nodes of the wall segment a → b, from a to b: at spacing ≈ h, and in step with the fluid
+/// regions, i.e. with a node wherever a region's vertex lies on the segment (within h/2 of it
+/// and more than h/2 from its ends), so that the free surface of water at rest meets a wall at
+/// a wall node and a region's lattice rows (or columns) meet the wall at its nodes. Each piece
+/// between such nodes is divided evenly. Where the even division of the whole segment already
+/// has a node there (a wall whose length is a multiple of h), it is used unchanged.
+///
+/// Why: a free surface that meets a wall between two wall nodes cannot be level in the mesh
+/// (the alpha shape's boundary runs through a wall node, above it or below it), and the tilted
+/// surface beside the wall drives a current toward it that never stops: the surface node beside
+/// the wall slides into it (0.10–0.15 m/s, traced on a tank at rest at h = 0.05 m with walls
+/// 1.23 m high), is removed at `remesh.wall_distance`, and the next one follows. Measured on
+/// the hydrostatic tank with walls 1.51 m high instead of 1.5 m (h = 0.025 m): speeds up to
+/// 0.48 m/s, where issue 2 allows 3.1e-3 m/s for a tank at rest (validation/README.md, "Walls
+/// out of step").
+pub fn wall_node_positions(a: Vec2, b: Vec2, region_vertices: &[Vec2], h: f64) -> Vec<Vec2> {
+    let e = b - a;
+    let len = e.norm();
+    let pieces = |l: f64| (l / h).round().max(1.0);
+    let n = pieces(len);
+    let segment = WallSegment { a, b, wall: 0 };
+    let mut breaks: Vec<f64> = region_vertices
+        .iter()
+        .filter(|&&p| segment.distance(p) < 0.5 * h)
+        .map(|&p| (p - a).dot(&e) / (len * len))
+        .filter(|&s| s * len > 0.5 * h && (1.0 - s) * len > 0.5 * h)
+        .filter(|&s| ((s * n).round() - s * n).abs() * len / n > 1e-6 * h)
+        .collect();
+    breaks.sort_by(f64::total_cmp);
+    breaks.dedup_by(|later, kept| (*later - *kept) * len < 0.5 * h);
+    let ends: Vec<f64> = std::iter::once(0.0)
+        .chain(breaks)
+        .chain(std::iter::once(1.0))
+        .collect();
+    let mut out = vec![a];
+    for piece in ends.windows(2) {
+        let (s0, s1) = (piece[0], piece[1]);
+        let m = pieces((s1 - s0) * len) as usize;
+        for k in 1..=m {
+            out.push(a + e * (s0 + (s1 - s0) * (k as f64 / m as f64)));
+        }
+    }
+    out
+}
+
+/// The vertices of a fluid region's outline.
+fn region_vertices(region: &Region) -> Vec<Vec2> {
+    match region {
+        Region::Rectangle { min, max } => vec![
+            Vec2::new(min[0], min[1]),
+            Vec2::new(max[0], min[1]),
+            Vec2::new(max[0], max[1]),
+            Vec2::new(min[0], max[1]),
+        ],
+        Region::Polygon { vertices } => vertices.iter().map(|v| Vec2::new(v[0], v[1])).collect(),
+    }
+}
+
 /// The smallest axis-aligned box holding `pts` (lower, upper corner).
 pub(crate) fn bounding_box<'a>(pts: impl Iterator<Item = &'a Vec2>) -> (Vec2, Vec2) {
     let mut lo = Vec2::repeat(f64::INFINITY);
@@ -302,15 +360,7 @@ pub(crate) fn bounding_box<'a>(pts: impl Iterator<Item = &'a Vec2>) -> (Vec2, Ve
 
 /// Lattice points of a region at spacing ≈ h, and the region's highest point along `up`.
 fn region_lattice(region: &Region, h: f64, up: Vec2) -> (Vec<Vec2>, f64) {
-    let verts: Vec<Vec2> = match region {
-        Region::Rectangle { min, max } => vec![
-            Vec2::new(min[0], min[1]),
-            Vec2::new(max[0], min[1]),
-            Vec2::new(max[0], max[1]),
-            Vec2::new(min[0], max[1]),
-        ],
-        Region::Polygon { vertices } => vertices.iter().map(|v| Vec2::new(v[0], v[1])).collect(),
-    };
+    let verts = region_vertices(region);
     let top = verts
         .iter()
         .map(|v| v.dot(&up))
@@ -405,5 +455,63 @@ impl PointHash {
         let mut found = false;
         self.for_each_near(x, |i| found |= (pos[i] - x).norm() < r);
         found
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wall_nodes_fall_where_a_region_corner_lies_on_the_wall() {
+        // A wall from 1.51 m down to the floor beside water 1 m deep, h = 0.05: the even
+        // division (30 pieces of 0.050333 m) would put no node at the surface.
+        let h = 0.05;
+        let (a, b) = (Vec2::new(0.0, 1.51), Vec2::new(0.0, 0.0));
+        let corners = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(1.0, 1.0),
+        ];
+        let mut with_surface = corners.to_vec();
+        with_surface.push(Vec2::new(0.0, 1.0));
+        let x = wall_node_positions(a, b, &with_surface, h);
+        assert_eq!((x[0], *x.last().unwrap()), (a, b));
+        // 0.51 m above the surface in 10 pieces, 1 m below it in 20: the rows of the lattice.
+        assert_eq!(x.len(), 31);
+        assert!((x[10].y - 1.0).abs() < 1e-12);
+        for (k, p) in x[10..].iter().enumerate() {
+            assert!((p.y - (1.0 - k as f64 * h)).abs() < 1e-12, "node {k}: {p}");
+        }
+        for w in x[..11].windows(2) {
+            assert!((w[0].y - w[1].y - 0.051).abs() < 1e-12);
+        }
+        // Without a corner on the wall the division is even.
+        let even = wall_node_positions(a, b, &corners, h);
+        assert_eq!(even.len(), 31);
+        assert!((even[10].y - 1.51 * 2.0 / 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn walls_already_in_step_keep_their_even_division_bit_for_bit() {
+        // A wall 1.5 m high at h = 0.025 has a node at 1 m: nothing is split, so the scenes of
+        // before keep their seeds (and their series) exactly.
+        let h = 0.025;
+        let (a, b) = (Vec2::new(0.0, 1.5), Vec2::new(0.0, 0.0));
+        let x = wall_node_positions(a, b, &[Vec2::new(0.0, 1.0)], h);
+        let even: Vec<Vec2> = (0..=60).map(|k| a + (b - a) * (k as f64 / 60.0)).collect();
+        assert_eq!(x, even);
+    }
+
+    #[test]
+    fn corners_near_a_wall_end_or_off_the_wall_do_not_split_it() {
+        let h = 0.1;
+        let (a, b) = (Vec2::new(0.0, 0.0), Vec2::new(1.05, 0.0));
+        // 0.03 from the end, and 0.2 beside the wall: both ignored.
+        let x = wall_node_positions(a, b, &[Vec2::new(1.02, 0.0), Vec2::new(0.55, 0.2)], h);
+        assert_eq!(x.len(), 12);
+        for w in x.windows(2) {
+            assert!((w[1].x - w[0].x - 1.05 / 11.0).abs() < 1e-12);
+        }
     }
 }

@@ -10,7 +10,22 @@ use nalgebra::Vector2;
 #[test]
 fn tank_at_rest_keeps_hydrostatic_pressure_and_volume() {
     let (cfg, walls) = common::tank(0.05, 1.0, "[solver]\ndt_max = 0.01");
-    let mut s = FluidSolver::new(cfg, &walls, [0.0, -9.81]).unwrap();
+    check_tank_at_rest(cfg, &walls);
+}
+
+#[test]
+fn tank_with_walls_out_of_step_with_the_spacing_stays_at_rest() {
+    // Walls 1.51 m high at h = 0.05: an even division puts the wall nodes 0.05033 m apart, and
+    // the surface at 1.0 m between two of them; the seeding adds a wall node where the water's
+    // corner lies on the wall (nodes::wall_node_positions). Without it the corner nodes slid
+    // into the walls one after another: largest speed 0.021 m/s, 6.6 times the bound.
+    let (cfg, walls) = common::tank_with_walls(0.05, 1.0, 1.51, "[solver]\ndt_max = 0.01");
+    check_tank_at_rest(cfg, &walls);
+}
+
+/// Issue 2, check 1, on a tank 1 m deep, for 2 s.
+fn check_tank_at_rest(cfg: fluid::config::FluidConfig, walls: &[fluid::config::WallConfig]) {
+    let mut s = FluidSolver::new(cfg, walls, [0.0, -9.81]).unwrap();
     let v0 = s.volume();
     let (rho, g, depth) = (1000.0, 9.81, 1.0);
     let mut max_speed: f64 = 0.0;
