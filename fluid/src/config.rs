@@ -201,6 +201,13 @@ pub struct RemeshParams {
     /// previous mesh stays fluid while it fails the projection test of the wall rules by less
     /// than this fraction of the edge length (see `mesh::alpha_shape`); 0 for none, at most 0.5.
     pub wall_contact_hysteresis: f64,
+    /// Before each mesh build, the wall node where a free surface meets a steep wall at rest
+    /// slides along the wall to the level of the surface node beside it, so that the surface
+    /// can be level at the wall (see `mesh::wall_contact`). Off by default: it holds water at
+    /// rest whose level lies between two wall nodes, but on the dam break it slows the deep
+    /// front by about 5% (validation/README.md, "Walls out of step"); false keeps the wall
+    /// nodes where they were seeded.
+    pub wall_contact_tracking: bool,
     /// Volume control (see `mesh::volume_control`): a remesh keeps the fluid volume by adding
     /// free-surface triangles with a circumradius up to this (× h, above `alpha`) or removing
     /// free-surface triangles; 0 turns it off.
@@ -223,6 +230,7 @@ impl Default for RemeshParams {
             skip_displacement: 1e-3,
             wetting_distance: 0.5,
             wall_contact_hysteresis: 0.25,
+            wall_contact_tracking: false,
             volume_control_radius: 1.5,
             volume_control_reach: 2.0,
         }

@@ -88,6 +88,7 @@ use crate::linear::{
     Factor, LdltSolver, LowerTriplets, LuSolver, MatrixBuilder, SpdSolver, Triplets,
 };
 use crate::mesh::node_management::{self, NodeChanges};
+use crate::mesh::wall_contact::ContactTracker;
 use crate::mesh::{signed_area, Mesh, VolumeControl};
 use crate::nodes::{self, Nodes, Vec2, WallSegment};
 use std::time::Instant;
@@ -333,6 +334,9 @@ pub struct FluidSolver {
     /// (where the fluid leaves a wall, the control has nothing to add) is not given back in
     /// one: uncapped, a single remesh of the dam break at a/40 gave back 0.098% at once.
     remesh_volume_drift: f64,
+    /// The wall nodes that slide to where a free surface meets a wall
+    /// (`remesh.wall_contact_tracking`); `None` when none can.
+    contacts: Option<ContactTracker>,
     /// Current time, s.
     pub t: f64,
     /// Accepted steps so far.
@@ -383,7 +387,8 @@ impl FluidSolver {
             viscosity: cfg.viscosity,
             bulk_modulus: cfg.bulk_modulus(),
         };
-        let mesh = Mesh::build(
+        let mut nodes = nodes;
+        let mut mesh = Mesh::build(
             &nodes,
             cfg.spacing,
             cfg.remesh.alpha,
@@ -391,17 +396,44 @@ impl FluidSolver {
             None,
             None,
         );
+        let velocities: Vec<Vec2> = walls
+            .iter()
+            .map(|w| Vec2::new(w.velocity[0], w.velocity[1]))
+            .collect();
+        let contacts = up(gravity)
+            .filter(|_| cfg.remesh.wall_contact_tracking)
+            .map(|up| ContactTracker::new(&nodes, |w| velocities[w as usize] == Vec2::zeros(), up))
+            .filter(|c| !c.is_empty());
+        if let Some(c) = &contacts {
+            // The seeded surface may meet a wall between two wall nodes (a region's vertex off
+            // the wall, or a wall vertex near the surface).
+            let (climbed, moved) = c.place(&mut nodes, &mesh, CONTACT_REACH * cfg.spacing);
+            if moved {
+                let wetted = merged(&mesh.wetted, &climbed);
+                let wetting = crate::mesh::Wetting {
+                    previously_wetted: &wetted,
+                    distance: None,
+                    hysteresis: cfg.remesh.wall_contact_hysteresis,
+                };
+                mesh = Mesh::build(
+                    &nodes,
+                    cfg.spacing,
+                    cfg.remesh.alpha,
+                    up(gravity),
+                    Some(wetting),
+                    None,
+                );
+            }
+        }
         let initial = cfg.initial_pressure;
         let mut solver = Self {
             material,
             gravity,
             walls: nodes::wall_segments(walls),
-            wall_velocity: walls
-                .iter()
-                .map(|w| Vec2::new(w.velocity[0], w.velocity[1]))
-                .collect(),
+            wall_velocity: velocities,
             mesh_positions: nodes.x.clone(),
             remesh_volume_drift: 0.0,
+            contacts,
             nodes,
             mesh,
             t: 0.0,
@@ -625,12 +657,17 @@ impl FluidSolver {
         let catch_up = h * h;
         let target = before - self.remesh_volume_drift.clamp(-catch_up, catch_up);
         let previous = previous_elements(&self.mesh.elements, &keep);
+        // The contact nodes slide after the target is taken: the control makes up their sliver.
+        let climbed = match &self.contacts {
+            Some(c) => c.place(&mut self.nodes, &self.mesh, CONTACT_REACH * h).0,
+            None => Vec::new(),
+        };
         if !unchanged {
             self.nodes.retain(&keep);
             let mut k = keep.iter();
             stands_for.retain(|_| *k.next().unwrap());
         }
-        let wetted = std::mem::take(&mut self.mesh.wetted);
+        let wetted = merged(&std::mem::take(&mut self.mesh.wetted), &climbed);
         let wetting = Some(crate::mesh::Wetting {
             previously_wetted: &wetted,
             distance: (params.wetting_distance > 0.0).then_some(params.wetting_distance * h),
@@ -1357,6 +1394,18 @@ fn previous_elements(elements: &[[u32; 3]], keep: &[bool]) -> Vec<[u32; 3]> {
 }
 
 /// Unit vector against gravity, if there is gravity.
+/// How far from a wall, × h, the surface node beside a contact node may be
+/// ([`ContactTracker::place`]): about one spacing, with room for the flow's distortion.
+const CONTACT_REACH: f64 = 1.5;
+
+/// The union of two sorted lists of segments, sorted.
+fn merged(a: &[(u32, u32)], b: &[(u32, u32)]) -> Vec<(u32, u32)> {
+    let mut out = [a, b].concat();
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
 fn up(gravity: Vec2) -> Option<Vec2> {
     let g = gravity.norm();
     (g > 0.0).then(|| -gravity / g)

@@ -281,3 +281,26 @@ fn run_piston(s: &mut FluidSolver, t_end: f64) -> (f64, f64, f64, usize) {
     }
     (v0, remesh, solve, removed)
 }
+
+#[test]
+fn a_surface_between_two_wall_nodes_stays_at_rest() {
+    // Wall vertices 0.01 m above the water (1 m deep, h = 0.05 m), too close to it for the
+    // seeding to place a wall node at the surface: the wall nodes nearest it are at 1.01 and
+    // 0.9595 m. With `wall_contact_tracking` the contact node slides to the surface's level
+    // (mesh::wall_contact). Without it (the default) the surface beside the walls is tilted
+    // and the tank never comes to rest: largest speed 0.41 m/s, 130 times the bound.
+    let (cfg, mut walls) = common::tank(
+        0.05,
+        1.0,
+        "[solver]\ndt_max = 0.01\n[remesh]\nwall_contact_tracking = true",
+    );
+    walls[0].polyline = vec![
+        [0.0, 1.5],
+        [0.0, 1.01],
+        [0.0, 0.0],
+        [1.0, 0.0],
+        [1.0, 1.01],
+        [1.0, 1.5],
+    ];
+    check_tank_at_rest(cfg, &walls);
+}

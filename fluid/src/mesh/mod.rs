@@ -6,6 +6,7 @@ pub mod alpha_shape;
 pub mod delaunay;
 pub mod node_management;
 pub mod volume_control;
+pub mod wall_contact;
 
 use crate::nodes::{Nodes, Vec2};
 pub use volume_control::{ControlReport, VolumeControl};

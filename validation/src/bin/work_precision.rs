@@ -5,7 +5,8 @@
 //! Usage (the coupler must be built first):
 //! `cargo build --release && cargo run --release -p validation --bin work_precision -- \
 //!     [--resolutions 20,40,80] [--cfl 1,0.5] [--t-end 0.4] [--front-depths 0.025,0.05,0.1] \
-//!     [--out out/work_precision] [--reuse] [--viscosity 0.1] [--alpha 1.3]`
+//!     [--out out/work_precision] [--reuse] [--viscosity 0.1] [--alpha 1.3] \
+//!     [--wall-contact-tracking]`
 //! Writes `work_precision.csv`, `work_precision_front.png` and `work_precision_volume.png`.
 
 use anyhow::{Context, Result};
@@ -47,6 +48,10 @@ struct Args {
     /// 1.2: the runs are named with it. To see how the tip's film depends on the remesh.
     #[arg(long)]
     alpha: Option<f64>,
+    /// Turn on `fluid.remesh.wall_contact_tracking` (the contact node slides along the wall to
+    /// the surface's level): the runs are named with `_tracking`.
+    #[arg(long)]
+    wall_contact_tracking: bool,
 }
 
 struct RunResult {
@@ -101,6 +106,9 @@ fn main() -> Result<()> {
             }
             if let Some(alpha) = args.alpha {
                 name.push_str(&format!("_alpha{alpha}"));
+            }
+            if args.wall_contact_tracking {
+                name.push_str("_tracking");
             }
             let dir = args.out.join(&name);
             let mut scene = scene_for(&base, &name, a / n, cfl, args.t_end, &args)?;
@@ -177,13 +185,20 @@ fn scene_for(
     if let Some(mu) = args.viscosity {
         fluid.insert("viscosity".into(), mu.into());
     }
-    if let Some(alpha) = args.alpha {
+    let mut remesh = |key: &str, value: toml::Value| -> Result<()> {
         fluid
             .entry("remesh")
             .or_insert(toml::Value::Table(Default::default()))
             .as_table_mut()
             .context("[fluid.remesh]")?
-            .insert("alpha".into(), alpha.into());
+            .insert(key.into(), value);
+        Ok(())
+    };
+    if let Some(alpha) = args.alpha {
+        remesh("alpha", alpha.into())?;
+    }
+    if args.wall_contact_tracking {
+        remesh("wall_contact_tracking", true.into())?;
     }
     let solver = fluid
         .entry("solver")
