@@ -204,9 +204,10 @@ pub struct RemeshParams {
     /// Before each mesh build, the wall node where a free surface meets a steep wall at rest
     /// slides along the wall to the level of the surface node beside it, so that the surface
     /// can be level at the wall (see `mesh::wall_contact`). Off by default: it holds water at
-    /// rest whose level lies between two wall nodes, but on the dam break it slows the deep
-    /// front by about 5% (validation/README.md, "Walls out of step"); false keeps the wall
-    /// nodes where they were seeded.
+    /// rest whose level lies between two wall nodes, but on the dam break the front a/10 deep
+    /// then runs 4.3–6.7% slower than the experiment, 2.7–8.4 points slower than without it
+    /// (validation/README.md, "Walls out of step"); false keeps the wall nodes where they were
+    /// seeded.
     pub wall_contact_tracking: bool,
     /// Volume control (see `mesh::volume_control`): a remesh keeps the fluid volume by adding
     /// free-surface triangles with a circumradius up to this (× h, above `alpha`) or removing

@@ -200,8 +200,8 @@ pub fn wall_segments(walls: &[WallConfig]) -> Vec<WallSegment> {
     out
 }
 
-/// Seeds the initial cloud: wall nodes along every wall polyline at spacing ≈ h, in step with
-/// the fluid regions ([`wall_node_positions`]), then fluid
+/// Seeds the initial cloud: wall nodes along every wall polyline at spacing ≈ h and in step
+/// with the fluid regions ([`wall_node_positions`]), then fluid
 /// nodes on a lattice of spacing h in every region (skipping lattice points on a wall or already
 /// taken by an earlier region), with the initial pressure of the scene.
 pub fn seed(cfg: &FluidConfig, walls: &[WallConfig], gravity: Vec2) -> Result<Nodes, FluidError> {
@@ -315,8 +315,15 @@ pub fn wall_node_positions(a: Vec2, b: Vec2, region_vertices: &[Vec2], h: f64) -
         .filter(|&&p| segment.distance(p) < 0.5 * h)
         .map(|&p| (p - a).dot(&e) / (len * len))
         .filter(|&s| s * len > 0.5 * h && (1.0 - s) * len > 0.5 * h)
-        .filter(|&s| ((s * n).round() - s * n).abs() * len / n > 1e-6 * h)
         .collect();
+    // All on the even division: keep it (a break that is, among others that are not, stays a
+    // break, or the pieces around the others would move its node).
+    if breaks
+        .iter()
+        .all(|&s| ((s * n).round() - s * n).abs() * len / n <= 1e-6 * h)
+    {
+        breaks.clear();
+    }
     breaks.sort_by(f64::total_cmp);
     breaks.dedup_by(|later, kept| (*later - *kept) * len < 0.5 * h);
     let ends: Vec<f64> = std::iter::once(0.0)
@@ -490,6 +497,22 @@ mod tests {
         let even = wall_node_positions(a, b, &corners, h);
         assert_eq!(even.len(), 31);
         assert!((even[10].y - 1.51 * 2.0 / 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_corner_on_the_even_division_keeps_its_node_beside_one_that_is_not() {
+        // Wall 1.51 m → 0 at h = 0.05 (even nodes 0.050333 apart): a corner at 0.755 m falls
+        // on an even node, one at 1.0 m does not; both get a node.
+        let h = 0.05;
+        let (a, b) = (Vec2::new(0.0, 1.51), Vec2::new(0.0, 0.0));
+        let x = wall_node_positions(a, b, &[Vec2::new(0.0, 0.755), Vec2::new(0.0, 1.0)], h);
+        for y in [0.755, 1.0] {
+            let nearest = x
+                .iter()
+                .map(|p| (p.y - y).abs())
+                .fold(f64::INFINITY, f64::min);
+            assert!(nearest < 1e-12, "no node at {y}: nearest {nearest}");
+        }
     }
 
     #[test]

@@ -1393,7 +1393,6 @@ fn previous_elements(elements: &[[u32; 3]], keep: &[bool]) -> Vec<[u32; 3]> {
     out
 }
 
-/// Unit vector against gravity, if there is gravity.
 /// How far from a wall, × h, the surface node beside a contact node may be
 /// ([`ContactTracker::place`]): about one spacing, with room for the flow's distortion.
 const CONTACT_REACH: f64 = 1.5;
@@ -1406,6 +1405,7 @@ fn merged(a: &[(u32, u32)], b: &[(u32, u32)]) -> Vec<(u32, u32)> {
     out
 }
 
+/// Unit vector against gravity, if there is gravity.
 fn up(gravity: Vec2) -> Option<Vec2> {
     let g = gravity.norm();
     (g > 0.0).then(|| -gravity / g)

@@ -18,7 +18,7 @@ fn tank_with_walls_out_of_step_with_the_spacing_stays_at_rest() {
     // Walls 1.51 m high at h = 0.05: an even division puts the wall nodes 0.05033 m apart, and
     // the surface at 1.0 m between two of them; the seeding adds a wall node where the water's
     // corner lies on the wall (nodes::wall_node_positions). Without it the corner nodes slid
-    // into the walls one after another: largest speed 0.021 m/s, 6.6 times the bound.
+    // into the walls one after another: largest speed 0.021 m/s, 6.7 times the bound.
     let (cfg, walls) = common::tank_with_walls(0.05, 1.0, 1.51, "[solver]\ndt_max = 0.01");
     check_tank_at_rest(cfg, &walls);
 }

@@ -5,8 +5,8 @@
 //! wall node below the level or to the one above it (the wall rules of [`super::alpha_shape`]
 //! pick one), so the surface edge beside the wall is tilted by up to half a wall spacing. Its
 //! weight then drives a current along the tilt that never stops. Measured on the hydrostatic
-//! tank at h = 0.05 m with the water 0.2 h below or above a wall node: speeds up to 0.4–0.8 m/s,
-//! where issue 2 allows 3.1e-3 m/s for a tank at rest.
+//! tank at h = 0.05 m with the water 0.2–0.4 h below or above a wall node: speeds up to
+//! 0.4–0.8 m/s, where issue 2 allows 3.1e-3 m/s for a tank at rest.
 //!
 //! A wall node on a straight steep run of a wall at rest may be anywhere on that run: the wall
 //! is the same. So before each mesh build the contact node slides along its run to the level
@@ -14,8 +14,9 @@
 //! (so nothing drifts over a run). The contact node of a surface is the wall node with a
 //! free-surface edge to a fluid node, its segment below wet and its segment above dry. If the
 //! level has passed halfway to the next wall node, that neighbour becomes the contact. A
-//! node slides at most halfway to each neighbour, so the nodes keep their order and at least
-//! half a spacing between them.
+//! node slides at most halfway to each neighbour, so the nodes keep their order (two contacts
+//! of different surfaces on one wall may meet at the midpoint between them). Without gravity
+//! nothing slides (there is no level).
 //!
 //! The contact node then stands exactly level with the surface node beside it. That is the
 //! tank's corner when the surface is level with a wall node, and the wall rules already decide
@@ -29,11 +30,11 @@
 //!
 //! Off by default. A tank at rest whose regions' corners lie on its walls does not need it:
 //! the seeding puts a wall node there (`nodes::wall_node_positions`). On the dam break at a/40
-//! (five runs, cfl 0.9–1.1) it slowed the front where the body is a/10 deep by 4.3–6.7% against
-//! the experiment's speed, where the five runs without it were within −2.4 … +1.8%. The largest
-//! Newton count after T = 8 rose from 8 to 10–20. Mean fronts at T = 2 stayed within the runs'
-//! spread. Which of the two is nearer the converged solution was not settled
-//! (validation/README.md, "Walls out of step").
+//! (five runs, cfl 0.9–1.1) the front where the body is a/10 deep ran 4.3–6.7% slower than the
+//! experiment, where the five runs without it were within −2.4 … +1.8%. The largest Newton
+//! count was 8–20, the counts above 8 all after T = 8. From a/40 on, the mean fronts at T = 2
+//! stayed within the runs' spread (at a/10 and a/20 they moved by more). Which of the two is
+//! nearer the converged solution was not settled (validation/README.md, "Walls out of step").
 
 use super::Mesh;
 use crate::nodes::{Nodes, Vec2};

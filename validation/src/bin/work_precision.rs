@@ -185,7 +185,7 @@ fn scene_for(
     if let Some(mu) = args.viscosity {
         fluid.insert("viscosity".into(), mu.into());
     }
-    let mut remesh = |key: &str, value: toml::Value| -> Result<()> {
+    let mut set_remesh = |key: &str, value: toml::Value| -> Result<()> {
         fluid
             .entry("remesh")
             .or_insert(toml::Value::Table(Default::default()))
@@ -195,10 +195,10 @@ fn scene_for(
         Ok(())
     };
     if let Some(alpha) = args.alpha {
-        remesh("alpha", alpha.into())?;
+        set_remesh("alpha", alpha.into())?;
     }
     if args.wall_contact_tracking {
-        remesh("wall_contact_tracking", true.into())?;
+        set_remesh("wall_contact_tracking", true.into())?;
     }
     let solver = fluid
         .entry("solver")
