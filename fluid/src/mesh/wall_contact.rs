@@ -16,7 +16,9 @@
 //! level has passed halfway to the next wall node, that neighbour becomes the contact. A
 //! node slides at most halfway to each neighbour, so the nodes keep their order (two contacts
 //! of different surfaces on one wall may meet at the midpoint between them). Without gravity
-//! nothing slides (there is no level).
+//! nothing slides (there is no level). Wet and dry are judged per wall segment, not per side:
+//! a thin wall with water on both sides has its node follow one side's level (the first
+//! surface edge met), and a node shared by two walls slides only if the first is at rest.
 //!
 //! The contact node then stands exactly level with the surface node beside it. That is the
 //! tank's corner when the surface is level with a wall node, and the wall rules already decide
