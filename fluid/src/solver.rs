@@ -381,21 +381,23 @@ impl FluidSolver {
     ) -> Result<Self, FluidError> {
         cfg.validate(walls)?;
         let gravity = Vec2::new(gravity[0], gravity[1]);
-        let nodes = nodes::seed(&cfg, walls, gravity)?;
+        let mut nodes = nodes::seed(&cfg, walls, gravity)?;
         let material = Material {
             density: cfg.density,
             viscosity: cfg.viscosity,
             bulk_modulus: cfg.bulk_modulus(),
         };
-        let mut nodes = nodes;
-        let mut mesh = Mesh::build(
-            &nodes,
-            cfg.spacing,
-            cfg.remesh.alpha,
-            up(gravity),
-            None,
-            None,
-        );
+        let build = |nodes: &Nodes, wetting| {
+            Mesh::build(
+                nodes,
+                cfg.spacing,
+                cfg.remesh.alpha,
+                up(gravity),
+                wetting,
+                None,
+            )
+        };
+        let mut mesh = build(&nodes, None);
         let velocities: Vec<Vec2> = walls
             .iter()
             .map(|w| Vec2::new(w.velocity[0], w.velocity[1]))
@@ -409,20 +411,13 @@ impl FluidSolver {
             // the wall, or a wall vertex near the surface).
             let (climbed, moved) = c.place(&mut nodes, &mesh, CONTACT_REACH * cfg.spacing);
             if moved {
-                let wetted = merged(&mesh.wetted, &climbed);
+                let wetted = merged(mesh.wetted.clone(), &climbed);
                 let wetting = crate::mesh::Wetting {
                     previously_wetted: &wetted,
                     distance: None,
                     hysteresis: cfg.remesh.wall_contact_hysteresis,
                 };
-                mesh = Mesh::build(
-                    &nodes,
-                    cfg.spacing,
-                    cfg.remesh.alpha,
-                    up(gravity),
-                    Some(wetting),
-                    None,
-                );
+                mesh = build(&nodes, Some(wetting));
             }
         }
         let initial = cfg.initial_pressure;
@@ -667,7 +662,7 @@ impl FluidSolver {
             let mut k = keep.iter();
             stands_for.retain(|_| *k.next().unwrap());
         }
-        let wetted = merged(&std::mem::take(&mut self.mesh.wetted), &climbed);
+        let wetted = merged(std::mem::take(&mut self.mesh.wetted), &climbed);
         let wetting = Some(crate::mesh::Wetting {
             previously_wetted: &wetted,
             distance: (params.wetting_distance > 0.0).then_some(params.wetting_distance * h),
@@ -1397,12 +1392,15 @@ fn previous_elements(elements: &[[u32; 3]], keep: &[bool]) -> Vec<[u32; 3]> {
 /// ([`ContactTracker::place`]): about one spacing, with room for the flow's distortion.
 const CONTACT_REACH: f64 = 1.5;
 
-/// The union of two sorted lists of segments, sorted.
-fn merged(a: &[(u32, u32)], b: &[(u32, u32)]) -> Vec<(u32, u32)> {
-    let mut out = [a, b].concat();
-    out.sort_unstable();
-    out.dedup();
-    out
+/// The union of two sorted lists of segments, sorted (`a` itself when `b` is empty, as it is
+/// in every remesh without `wall_contact_tracking`).
+fn merged(mut a: Vec<(u32, u32)>, b: &[(u32, u32)]) -> Vec<(u32, u32)> {
+    if !b.is_empty() {
+        a.extend_from_slice(b);
+        a.sort_unstable();
+        a.dedup();
+    }
+    a
 }
 
 /// Unit vector against gravity, if there is gravity.

@@ -161,7 +161,7 @@ fn fill_wall_corners(
 }
 
 /// Is the segment a → b more than 45° from horizontal?
-fn is_steep(a: Vec2, b: Vec2, up: Vec2) -> bool {
+pub(super) fn is_steep(a: Vec2, b: Vec2, up: Vec2) -> bool {
     (b - a).normalize().dot(&up).abs() >= std::f64::consts::FRAC_1_SQRT_2
 }
 

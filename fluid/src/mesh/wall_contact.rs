@@ -90,10 +90,10 @@ impl ContactTracker {
                 } else {
                     (q, p)
                 };
-                let run = home[above as usize] - home[below as usize];
-                let straight = (xq - xp).perp(&(xi - xp)).abs() <= 1e-9 * run.norm_squared();
-                let dir = run.normalize();
-                let steep = dir.dot(&up) >= std::f64::consts::FRAC_1_SQRT_2;
+                let (lo, hi) = (home[below as usize], home[above as usize]);
+                let straight = (xq - xp).perp(&(xi - xp)).abs() <= 1e-9 * (hi - lo).norm_squared();
+                let dir = (hi - lo).normalize();
+                let steep = super::alpha_shape::is_steep(lo, hi, up);
                 let between = (xi - xp).dot(&(xq - xp)) > 0.0 && (xi - xq).dot(&(xp - xq)) > 0.0;
                 (fixed(w) && straight && steep && between).then_some(Slide { below, above, dir })
             })
@@ -147,7 +147,7 @@ impl ContactTracker {
                 contact = slide.below;
             }
             let c = contact as usize;
-            let Some(cs) = self.slides[c] else { continue };
+            let cs = self.slides[c].expect("the contact is a sliding node");
             if target[c].is_some() {
                 continue;
             }
@@ -213,13 +213,24 @@ mod tests {
         Mesh::build(n, 1.0, 1.2, Some(UP), None, None)
     }
 
+    /// [`tank`] with its surface at `surface`, its mesh, which wall segments that mesh wets
+    /// (checked: `wet` is, `dry` is not), and a tracker for walls at rest.
+    fn tank_meshed(
+        surface: f64,
+        wet: (u32, u32),
+        dry: (u32, u32),
+    ) -> (Nodes, Mesh, ContactTracker) {
+        let n = tank(surface);
+        let m = mesh(&n);
+        assert!(m.wetted.contains(&wet) && !m.wetted.contains(&dry));
+        let tracker = ContactTracker::new(&n, |_| true, UP);
+        (n, m, tracker)
+    }
+
     #[test]
     fn the_contact_node_slides_to_the_level_of_the_surface_beside_it() {
         // Surface at 2.8: the alpha shape runs the boundary up to the wall node at 3 (node 1).
-        let mut n = tank(2.8);
-        let m = mesh(&n);
-        assert!(m.wetted.contains(&(1, 2)) && !m.wetted.contains(&(0, 1)));
-        let tracker = ContactTracker::new(&n, |_| true, UP);
+        let (mut n, m, tracker) = tank_meshed(2.8, (1, 2), (0, 1));
         // Only the three wall nodes between wall nodes on the straight wall slide.
         let sliding: Vec<usize> = (0..9).filter(|&i| tracker.slides[i].is_some()).collect();
         assert_eq!(sliding, vec![1, 2, 3]);
@@ -244,10 +255,7 @@ mod tests {
     fn the_contact_passes_to_the_next_node_past_halfway() {
         // Surface at 2.4: the boundary runs to the wall node at 2 (node 2); then the surface
         // rises to 2.6 before the next mesh.
-        let mut n = tank(2.4);
-        let m = mesh(&n);
-        assert!(m.wetted.contains(&(2, 3)) && !m.wetted.contains(&(1, 2)));
-        let tracker = ContactTracker::new(&n, |_| true, UP);
+        let (mut n, m, tracker) = tank_meshed(2.4, (2, 3), (1, 2));
         for i in 15..18 {
             n.x[i].y = 2.6;
         }
