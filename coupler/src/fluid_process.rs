@@ -164,6 +164,10 @@ fn run_inner(
             vs.outflow += outflow;
             vs.volume_control_added += r.changes.control.added;
             vs.volume_control_removed += r.changes.control.removed;
+            if r.changes.surface_correction != 0.0 {
+                vs.surface_corrections += 1;
+                vs.surface_correction_total += r.changes.surface_correction / v0;
+            }
             let remesh = (r.volume_after_remesh - r.volume_before_remesh + outflow) / v0;
             if remesh.abs() > vs.max_remesh_relative_change {
                 vs.max_remesh_relative_change = remesh.abs();

@@ -300,6 +300,11 @@ pub struct VolumeStats {
     pub volume_control_added: usize,
     /// See `volume_control_added`.
     pub volume_control_removed: usize,
+    /// Remeshes that moved the free surface to give back the remeshes' drift beyond h²
+    /// (`fluid.remesh.volume_surface_correction`); their change is part of the remesh figures.
+    pub surface_corrections: usize,
+    /// Sum of those corrections, relative to the initial volume (positive: volume given back).
+    pub surface_correction_total: f64,
     /// Sum of the relative changes during the solves (the discrete mass balance).
     pub solve_relative_change_total: f64,
 }

@@ -219,6 +219,14 @@ pub struct RemeshParams {
     /// (1.5), two runs in five met remeshes losing up to 0.1% that the control could not make
     /// up (the run-up leaving a wall, a plunging wave raining drops); with 2.0, none.
     pub volume_control_reach: f64,
+    /// With the volume control on: when the remeshes have drifted from the fluid's volume by
+    /// more than h² (what the control catches up in one remesh), the free surface is moved
+    /// along its outward normal by one common distance, at most 0.1 h per remesh, to give the
+    /// drift back (see `mesh::volume_control::displace_surface`). A calm surface has no
+    /// triangle for the control to add or remove, and a level going up and down a steep wall
+    /// loses what the wall rules drop; measured on a sloshing tank, 1.2% in 3.4 periods
+    /// without it (validation/README.md, "Sloshing"). False lets the drift stand.
+    pub volume_surface_correction: bool,
 }
 
 impl Default for RemeshParams {
@@ -234,6 +242,7 @@ impl Default for RemeshParams {
             wall_contact_tracking: false,
             volume_control_radius: 1.5,
             volume_control_reach: 2.0,
+            volume_surface_correction: true,
         }
     }
 }

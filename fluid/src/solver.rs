@@ -708,6 +708,16 @@ impl FluidSolver {
         }
         changes.control = mesh.control;
         self.mesh = mesh;
+        // What the control could not catch up: beyond h², the surface gives it back.
+        let drift = self.remesh_volume_drift + self.volume() - before;
+        if control.is_some() && params.volume_surface_correction && drift.abs() > catch_up {
+            changes.surface_correction = crate::mesh::volume_control::displace_surface(
+                &mut self.nodes,
+                &self.mesh,
+                -drift,
+                SURFACE_CORRECTION_MAX_SHIFT * h,
+            );
+        }
         self.mesh_positions.clone_from(&self.nodes.x);
         self.remesh_volume_drift += self.volume() - before;
         changes
@@ -1362,6 +1372,10 @@ const TANGENT_REFRESH_ITERATION: usize = 3;
 
 /// The volume control leaves a remesh's volume change alone below this fraction of the volume.
 const VOLUME_CONTROL_TOLERANCE: f64 = 1e-5;
+
+/// The largest distance, × h, that one remesh moves the free surface to give back the remeshes'
+/// drift (`remesh.volume_surface_correction`); what is left waits for the next remesh.
+const SURFACE_CORRECTION_MAX_SHIFT: f64 = 0.1;
 
 /// The elements of a mesh in the numbering after `Nodes::retain(keep)`, without those of removed
 /// nodes; each sorted, and sorted (the form `VolumeControl::previous` takes).

@@ -26,6 +26,9 @@ pub struct NodeChanges {
     pub skipped: bool,
     /// What the volume control changed in the alpha shape.
     pub control: super::ControlReport,
+    /// Volume the free surface was moved out by to give back the remeshes' drift, m² (negative:
+    /// moved in); 0 when it was not moved (see `remesh.volume_surface_correction`).
+    pub surface_correction: f64,
 }
 
 /// Marks fluid nodes for removal. A pair of fluid nodes closer than `remove_distance·h` loses one

@@ -34,10 +34,14 @@
 //! it re-enters the mesh, so a jet that breaks up into drops, and drops that rain back, conserve
 //! volume. A drop removed for coming too close to another node or to a wall gives its volume to
 //! the mesh as a whole (the control makes it up where it can), not to the node it met.
+//!
+//! What the triangles cannot make up accumulates in the caller's drift. Beyond h², the caller
+//! moves the free surface out (or in) along its normal by one common distance to give it back
+//! ([`displace_surface`], `remesh.volume_surface_correction`).
 
 use super::alpha_shape::free_surface_edges;
-use super::{circumradius, signed_area};
-use crate::nodes::Nodes;
+use super::{circumradius, signed_area, Mesh};
+use crate::nodes::{Nodes, Vec2};
 
 /// The target and limits of the volume control.
 #[derive(Debug, Clone, Copy)]
@@ -228,6 +232,82 @@ pub fn control_volume(
     report
 }
 
+/// Moves the free-surface fluid nodes of `mesh` along the surface's outward normal by one
+/// common distance δ so that the mesh's volume changes by `change` (m², per unit thickness),
+/// with |δ| at most `max_shift`; returns the change made. The caller (`FluidSolver::remesh`)
+/// uses it where the remeshes have drifted from the volume by more than the triangles of the
+/// control can make up: a calm surface has no triangle across it to add or remove, and the
+/// wall rules' triangles at a steep wall are not the control's to choose, so a level that goes
+/// up and down a wall loses what the wall rules drop as it falls and do not take back as it
+/// rises (measured on a sloshing tank: 1.2% in 3.4 periods, validation/README.md, "Sloshing").
+///
+/// A node's normal is the length-weighted mean of the outward normals of its free-surface
+/// edges; wall nodes stay. The volume is linear in δ to first order, with slope
+/// Σ_edges ∫ (moved normal)·n_edge ds; the shift is taken from that slope and corrected once by
+/// the change measured. Nothing moves (0 is returned) if the surface has no fluid node to move
+/// or a shift would invert an element.
+pub fn displace_surface(nodes: &mut Nodes, mesh: &Mesh, change: f64, max_shift: f64) -> f64 {
+    let n = nodes.len();
+    let mut normal = vec![Vec2::zeros(); n];
+    for s in &mesh.free_surface {
+        let (a, b) = (s.a as usize, s.b as usize);
+        let e = nodes.x[b] - nodes.x[a];
+        // Outward, to the right of a → b, scaled by the edge's length.
+        let out = Vec2::new(e.y, -e.x);
+        normal[a] += out;
+        normal[b] += out;
+    }
+    for (i, m) in normal.iter_mut().enumerate() {
+        let len = m.norm();
+        *m = if nodes.is_fluid(i) && len > 0.0 {
+            *m / len
+        } else {
+            Vec2::zeros()
+        };
+    }
+    let slope: f64 = mesh
+        .free_surface
+        .iter()
+        .map(|s| {
+            let (a, b) = (s.a as usize, s.b as usize);
+            let e = nodes.x[b] - nodes.x[a];
+            let out = Vec2::new(e.y, -e.x);
+            0.5 * (normal[a] + normal[b]).dot(&out)
+        })
+        .sum();
+    if slope <= 0.0 || change == 0.0 {
+        return 0.0;
+    }
+    let v0 = mesh.volume(&nodes.x);
+    let home: Vec<Vec2> = nodes.x.clone();
+    let place = |nodes: &mut Nodes, shift: f64| -> Option<f64> {
+        for (i, m) in normal.iter().enumerate() {
+            nodes.x[i] = home[i] + m * shift;
+        }
+        let inverted = mesh
+            .elements
+            .iter()
+            .any(|e| signed_area(&nodes.x, e) <= 0.0);
+        (!inverted).then(|| mesh.volume(&nodes.x) - v0)
+    };
+    let clamp = |d: f64| d.clamp(-max_shift, max_shift);
+    let mut shift = clamp(change / slope);
+    let Some(made) = place(nodes, shift) else {
+        nodes.x.copy_from_slice(&home);
+        return 0.0;
+    };
+    if made != 0.0 {
+        shift = clamp(shift * change / made);
+    }
+    match place(nodes, shift) {
+        Some(made) => made,
+        None => {
+            nodes.x.copy_from_slice(&home);
+            0.0
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -257,6 +337,56 @@ mod tests {
             previous,
             drops: &[],
         }
+    }
+
+    /// A layer 1 deep on a floor of three wall nodes, in four triangles; its free surface is
+    /// the top and the two sides.
+    fn layer() -> (Nodes, Mesh) {
+        let mut n = Nodes::default();
+        for x in [0.0, 1.0, 2.0] {
+            n.push(Vec2::new(x, 0.0), Vec2::zeros(), 0.0, NodeKind::Wall(0));
+        }
+        for x in [0.0, 1.0, 2.0] {
+            n.push(Vec2::new(x, 1.0), Vec2::zeros(), 0.0, NodeKind::Fluid);
+        }
+        let mesh = Mesh::from_elements(&n, vec![[0, 1, 4], [0, 4, 3], [1, 2, 5], [1, 5, 4]]);
+        (n, mesh)
+    }
+
+    #[test]
+    fn the_surface_moves_out_by_one_distance_to_give_back_a_volume() {
+        let (mut n, mesh) = layer();
+        let v0 = mesh.volume(&n.x);
+        assert!((v0 - 2.0).abs() < 1e-12);
+        let home = n.x.clone();
+        let made = displace_surface(&mut n, &mesh, 0.05, 0.1);
+        let v = mesh.volume(&n.x);
+        // The volume is quadratic in the shift, and the secant step through zero leaves part of
+        // the quadratic term: 4e-5 of the change for this shift of 0.021, a fiftieth of
+        // the layer's height at h = 1 (a remesh's shift is at most 0.1 h, usually a few 0.01 h).
+        assert!((made - 0.05).abs() < 1e-4 * 0.05, "made {made}");
+        assert!((v - v0 - made).abs() < 1e-12);
+        let moved: Vec<f64> = (0..6).map(|i| (n.x[i] - home[i]).norm()).collect();
+        assert_eq!(&moved[..3], &[0.0; 3], "wall nodes stay");
+        for d in &moved[3..] {
+            assert!((d - moved[4]).abs() < 1e-12, "one distance: {moved:?}");
+        }
+        // The top node moves straight up (its two edges are level), the corner nodes along the
+        // bisector. To first order each top edge gains δ (1 + 1/√2)/2 per unit length and each
+        // side, whose wall end stays, δ/(2√2): δ = 0.05 / (1 + √2), 0.6% above the shift made
+        // (the corners' second-order gain).
+        assert!((n.x[4] - home[4]).x.abs() < 1e-12 && n.x[4].y > 1.0);
+        let first_order = 0.05 / (1.0 + 2f64.sqrt());
+        assert!(
+            (moved[4] - first_order).abs() < 0.01 * first_order,
+            "{}",
+            moved[4]
+        );
+        // A shift larger than the limit is cut to it, and a volume taken out moves it in.
+        let (mut n, mesh) = layer();
+        let made = displace_surface(&mut n, &mesh, -0.05, 1e-3);
+        assert!((n.x[4].y - (1.0 - 1e-3)).abs() < 1e-12);
+        assert!(made < 0.0 && made > -0.05);
     }
 
     #[test]
