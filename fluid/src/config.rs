@@ -75,6 +75,25 @@ pub struct WallConfig {
     /// Prescribed velocity [vx, vy] in m/s (default at rest).
     #[serde(default)]
     pub velocity: [f64; 2],
+    /// The fluid's velocity condition at the wall: `"no_slip"` (the default; the wall nodes move
+    /// with the wall) or `"slip"` (only the velocity normal to the wall is the wall's; the
+    /// tangential one is an unknown, see [`crate::nodes::Nodes::slip`]).
+    #[serde(default)]
+    pub condition: WallCondition,
+}
+
+/// The velocity condition of the fluid at a wall.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WallCondition {
+    /// v = v_wall: the wall nodes' velocity is prescribed.
+    #[default]
+    NoSlip,
+    /// v·n = v_wall·n, the tangential velocity free (no shear stress from the wall): a wall node
+    /// inside a straight stretch of the wall has one velocity unknown, along the wall, and stays
+    /// where the wall takes it. Where the wall turns (a corner, a node shared with another wall
+    /// at an angle) the node keeps the wall's velocity.
+    Slip,
 }
 
 /// Numerical settings of the time integration and the Newton-type loop (Section 9).

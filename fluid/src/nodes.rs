@@ -4,7 +4,7 @@
 //! insertion) renumbers nodes, always at one known point of the step ([`Nodes::retain`]).
 //! Each array has one entry per node; with 8-byte floats a node costs about 100 bytes.
 
-use crate::config::{FluidConfig, InitialPressure, Region, WallConfig};
+use crate::config::{FluidConfig, InitialPressure, Region, WallCondition, WallConfig};
 use crate::error::FluidError;
 use nalgebra::Vector2;
 
@@ -77,6 +77,12 @@ pub struct Nodes {
     /// Pairs (lo, hi) of wall nodes that are neighbours along a wall polyline, sorted. Wall
     /// nodes are seeded first and never removed, so their indices stay valid for the whole run.
     pub wall_edges: Vec<(u32, u32)>,
+    /// Per wall node (wall nodes are the first nodes, see `wall_edges`): the unit tangent of
+    /// the wall when the node slides along it (`condition = "slip"`, a node inside a straight
+    /// stretch of the wall), `None` when its velocity is the wall's. A sliding node has one
+    /// velocity unknown s, v = v_wall + s t, and its position follows the wall, not v: the
+    /// wall node is where the fluid meets the wall, not a material point of the fluid.
+    pub slip: Vec<Option<Vec2>>,
 }
 
 impl Nodes {
@@ -107,6 +113,12 @@ impl Nodes {
     #[inline]
     pub fn is_fluid(&self, i: usize) -> bool {
         self.kind[i] == NodeKind::Fluid
+    }
+
+    /// The wall's tangent along which node `i` slides, if it is a wall node that slides.
+    #[inline]
+    pub fn slip_tangent(&self, i: usize) -> Option<Vec2> {
+        self.slip.get(i).copied().flatten()
     }
 
     /// Are wall nodes `a` and `b` neighbours along a wall?
@@ -217,11 +229,22 @@ pub fn seed(cfg: &FluidConfig, walls: &[WallConfig], gravity: Vec2) -> Result<No
             let b = Vec2::new(seg[1][0], seg[1][1]);
             for x in wall_node_positions(a, b, &region_vertices, h) {
                 let existing = grid.nearest_within(&nodes.x, x, 0.25 * h);
+                let slides = wall.condition == WallCondition::Slip;
+                let tangent = (b - a).normalize();
                 let index = match existing {
-                    Some(i) => i,
+                    Some(i) => {
+                        // A node of two segments (a polyline's vertex, or where two walls
+                        // meet) slides only where both slide along the same line.
+                        let straight = |t: Vec2| t.perp(&tangent).abs() < 1e-9;
+                        if !slides || !nodes.slip[i].is_some_and(straight) {
+                            nodes.slip[i] = None;
+                        }
+                        i
+                    }
                     None => {
                         grid.insert(x, nodes.len());
                         nodes.push(x, v, 0.0, NodeKind::Wall(w as u16));
+                        nodes.slip.push(slides.then_some(tangent));
                         nodes.len() - 1
                     }
                 };

@@ -541,6 +541,7 @@ mod tests {
         let tank = [WallConfig {
             polyline: vec![[0.0, 1.0], [0.0, 0.0], [1.0, 0.0], [1.0, 1.0]],
             velocity: [0.0, 0.0],
+            condition: Default::default(),
         }];
         let pressure = |point| FluidProbe::Pressure {
             name: "p".into(),

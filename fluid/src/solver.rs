@@ -820,12 +820,17 @@ impl FluidSolver {
         // The drag tangent the matrix was built with (see `Nodes::drag_points`).
         let mut tangent_used = drag_tangent_total(&self.nodes);
 
-        // Initialize: ⁿ⁺¹(x, v, p)¹ = ⁿ(x, v, p); walls move with their prescribed velocity.
+        // Initialize: ⁿ⁺¹(x, v, p)¹ = ⁿ(x, v, p); walls move with their prescribed velocity,
+        // and a sliding wall node in the mesh starts from its tangential velocity at tⁿ.
         let n = self.nodes.len();
         let body_force = self.gravity * mat.density;
         for i in 0..n {
             if let nodes::NodeKind::Wall(w) = self.nodes.kind[i] {
-                self.nodes.v[i] = self.wall_velocity[w as usize];
+                let wall = self.wall_velocity[w as usize];
+                self.nodes.v[i] = match dofs.slide[i] {
+                    None => wall,
+                    Some(t) => wall + t * t.dot(&(self.scratch.v_old[i] - wall)),
+                };
             }
         }
         let h = self.cfg.spacing;
@@ -883,10 +888,18 @@ impl FluidSolver {
                 }
             }
 
-            // Step 4: ⁿ⁺¹x^{k+1} = ⁿx + ½(ⁿ⁺¹v^{k+1} + ⁿv) Δt (Eq. 31a); walls move rigidly.
+            // Step 4: ⁿ⁺¹x^{k+1} = ⁿx + ½(ⁿ⁺¹v^{k+1} + ⁿv) Δt (Eq. 31a); walls move rigidly,
+            // sliding wall nodes with their wall (their tangential velocity is the fluid's there).
             for i in 0..n {
-                self.nodes.x[i] =
-                    self.scratch.x_old[i] + (self.nodes.v[i] + self.scratch.v_old[i]) * (0.5 * dt);
+                self.nodes.x[i] = match self.nodes.kind[i] {
+                    nodes::NodeKind::Wall(w) if self.nodes.slip_tangent(i).is_some() => {
+                        self.scratch.x_old[i] + self.wall_velocity[w as usize] * dt
+                    }
+                    _ => {
+                        self.scratch.x_old[i]
+                            + (self.nodes.v[i] + self.scratch.v_old[i]) * (0.5 * dt)
+                    }
+                };
             }
 
             // Steps 5–7: the particles advance in the fluid of this iteration and return n_f and
@@ -1141,10 +1154,10 @@ impl FluidSolver {
                 if b == usize::MAX {
                     continue;
                 }
-                if dofs.velocity[node] != NONE {
-                    let d = dofs.velocity[node] as usize;
-                    block_of_unknown[d] = b;
-                    block_of_unknown[d + 1] = b;
+                for a in 0..2 {
+                    if let Some((d, _)) = dofs.component(node, a) {
+                        block_of_unknown[d] = b;
+                    }
                 }
                 if dofs.pressure[node] != NONE {
                     block_of_unknown[nv + dofs.pressure[node] as usize] = b;
@@ -1277,10 +1290,14 @@ impl FluidSolver {
 
     fn add_velocity_increments(&mut self, dofs: &DofMap, dv: &[f64]) {
         for (i, &d) in dofs.velocity.iter().enumerate() {
-            if d != NONE {
-                let d = d as usize;
-                self.nodes.v[i] += Vec2::new(dv[d], dv[d + 1]);
+            if d == NONE {
+                continue;
             }
+            let d = d as usize;
+            self.nodes.v[i] += match dofs.slide[i] {
+                None => Vec2::new(dv[d], dv[d + 1]),
+                Some(t) => t * dv[d],
+            };
         }
     }
 

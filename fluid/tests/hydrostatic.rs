@@ -23,6 +23,16 @@ fn tank_with_walls_out_of_step_with_the_spacing_stays_at_rest() {
     check_tank_at_rest(cfg, &walls);
 }
 
+#[test]
+fn tank_with_slip_walls_stays_at_rest() {
+    // Issue 2's check 1 with `condition = "slip"`: the wall nodes under water slide along the
+    // walls (one velocity unknown each), the corners and the two contact nodes keep the walls'
+    // velocity. At rest nothing may slide.
+    let (cfg, mut walls) = common::tank(0.05, 1.0, "[solver]\ndt_max = 0.01");
+    walls[0].condition = fluid::config::WallCondition::Slip;
+    check_tank_at_rest(cfg, &walls);
+}
+
 /// Issue 2, check 1, on a tank 1 m deep, for 2 s.
 fn check_tank_at_rest(cfg: fluid::config::FluidConfig, walls: &[fluid::config::WallConfig]) {
     let mut s = FluidSolver::new(cfg, walls, [0.0, -9.81]).unwrap();
@@ -192,6 +202,7 @@ fn each_body_keeps_its_own_volume() {
     walls.push(fluid::config::WallConfig {
         polyline: vec![[2.0, 1.0], [2.0, 0.0], [3.0, 0.0], [3.0, 1.0]],
         velocity: [0.0, 0.0],
+        condition: Default::default(),
     });
     let mut s = FluidSolver::new(cfg, &walls, [0.0, -9.81]).unwrap();
     // Volume left and right of x = 1.75, between the containers.
@@ -249,10 +260,12 @@ fn piston_walls() -> Vec<fluid::config::WallConfig> {
         fluid::config::WallConfig {
             polyline: vec![[0.0, 1.5], [0.0, 0.0], [1.5, 0.0], [1.5, 1.5]],
             velocity: [0.0, 0.0],
+            condition: Default::default(),
         },
         fluid::config::WallConfig {
             polyline: vec![[0.25, 0.025], [0.25, 1.2]],
             velocity: [0.2, 0.0],
+            condition: Default::default(),
         },
     ]
 }

@@ -23,6 +23,7 @@ fn slosh(extra: &str, t_end: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let walls = vec![WallConfig {
         polyline: vec![[0.0, 1.0], [0.0, 0.0], [1.0, 0.0], [1.0, 1.0]],
         velocity: [0.0, 0.0],
+        condition: Default::default(),
     }];
     let mut s = FluidSolver::new(cfg, &walls, [0.0, -9.81]).unwrap();
     let (mut t, mut xc, mut volume) = (vec![], vec![], vec![s.volume()]);

@@ -32,6 +32,7 @@ fn coarse_dam_break_front_mass_and_iterations() {
             [4.0 * a, 3.0 * a],
         ],
         velocity: [0.0, 0.0],
+        condition: Default::default(),
     }];
     let mut s = FluidSolver::new(cfg, &walls, [0.0, -9.81]).unwrap();
     let front = FluidProbe::FrontX {

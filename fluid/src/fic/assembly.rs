@@ -27,8 +27,12 @@ pub struct Material {
 /// Numbering of the unknowns of one mesh epoch.
 #[derive(Debug, Clone, Default)]
 pub struct DofMap {
-    /// First velocity unknown of each node (2 per fluid node in the mesh), or `NONE`.
+    /// First velocity unknown of each node (2 per fluid node in the mesh, 1 per sliding wall
+    /// node in the mesh), or `NONE`. Read a node's components with [`DofMap::component`].
     pub velocity: Vec<u32>,
+    /// Per node with one velocity unknown: the wall's tangent t along which it slides
+    /// (v = v_wall + s t); `None` for the others.
+    pub slide: Vec<Option<Vec2>>,
     /// Pressure unknown of each node in the mesh (fluid and wall), or `NONE`.
     pub pressure: Vec<u32>,
     /// Number of velocity unknowns.
@@ -41,11 +45,21 @@ pub struct DofMap {
 pub const NONE: u32 = u32::MAX;
 
 impl DofMap {
-    /// Numbers the unknowns: velocities of fluid nodes in the mesh (wall velocities are
+    /// Numbers the unknowns: velocities of fluid nodes in the mesh (two each) and of sliding
+    /// wall nodes in the mesh (one each, along the wall; the other wall velocities are
     /// prescribed), pressures of all nodes in the mesh.
+    ///
+    /// A sliding wall node on the free surface (where the surface meets the wall) keeps the
+    /// wall's velocity. A sliding node does not move with its velocity, so the flux of its
+    /// tangential velocity through a free-surface edge would change the volume in the mass
+    /// balance but not in the mesh: measured on the dam break with a sliding floor, where the
+    /// front's contact node ran ahead of the water that way, the solves lost 0.21–0.25% of the
+    /// volume to T = 3. Elsewhere a sliding node's edges on the boundary are wall edges, through
+    /// which its velocity carries nothing.
     pub fn new(nodes: &Nodes, mesh: &Mesh) -> Self {
         let mut d = DofMap {
             velocity: vec![NONE; nodes.len()],
+            slide: vec![None; nodes.len()],
             pressure: vec![NONE; nodes.len()],
             ..Default::default()
         };
@@ -56,10 +70,38 @@ impl DofMap {
                 if nodes.is_fluid(i) {
                     d.velocity[i] = d.n_velocity as u32;
                     d.n_velocity += 2;
+                } else if let Some(t) = nodes.slip_tangent(i).filter(|_| !mesh.on_surface[i]) {
+                    d.velocity[i] = d.n_velocity as u32;
+                    d.slide[i] = Some(t);
+                    d.n_velocity += 1;
                 }
             }
         }
         d
+    }
+
+    /// Velocity component `a` (0: x, 1: y) of node `i` in terms of the unknowns: v_i[a] =
+    /// (known part) + w · unknown u for `Some((u, w))`; `None` when the component is prescribed.
+    /// A fluid node's component a is its unknown a with w = 1; a sliding wall node's components
+    /// are both its one unknown s, with w = t[a]. Assembling every element term through this
+    /// map (rows and columns) is the rotation of a sliding node's 2 × 2 blocks into the wall's
+    /// frame with the normal row and column dropped.
+    #[inline]
+    pub fn component(&self, i: usize, a: usize) -> Option<(usize, f64)> {
+        let u = self.velocity[i];
+        if u == NONE {
+            return None;
+        }
+        Some(match self.slide[i] {
+            None => (u as usize + a, 1.0),
+            Some(t) => (u as usize, t[a]),
+        })
+    }
+
+    /// Has node `i` velocity unknowns?
+    #[inline]
+    pub fn has_velocity(&self, i: usize) -> bool {
+        self.velocity[i] != NONE
     }
 }
 
@@ -124,23 +166,27 @@ pub fn velocity_matrix_entries(
     let tdk = theta * dt * mat.bulk_modulus;
     for (e, t) in mesh.elements.iter().zip(&geo.triangles) {
         for i in 0..3 {
-            let ri = dofs.velocity[e[i] as usize];
-            if ri == NONE {
+            if !dofs.has_velocity(e[i] as usize) {
                 continue;
             }
             for j in 0..3 {
-                let cj = dofs.velocity[e[j] as usize];
-                if cj == NONE {
+                if !dofs.has_velocity(e[j] as usize) {
                     continue;
                 }
                 let m = mat.density * t.mass(i, j) / dt;
                 for a in 0..2 {
+                    let Some((r, wr)) = dofs.component(e[i] as usize, a) else {
+                        continue;
+                    };
                     for b in 0..2 {
+                        let Some((c, wc)) = dofs.component(e[j] as usize, b) else {
+                            continue;
+                        };
                         let mut v = t.viscous(mat.viscosity, i, j, a, b) + t.bulk(tdk, i, j, a, b);
                         if a == b {
                             v += m;
                         }
-                        add(ri as usize + a, cj as usize + b, v);
+                        add(r, c, wr * wc * v);
                     }
                 }
             }
@@ -283,15 +329,18 @@ pub fn gradient_matrix_entries(
 ) {
     for (e, t) in mesh.elements.iter().zip(&geo.triangles) {
         for i in 0..3 {
-            let ri = dofs.velocity[e[i] as usize];
-            if ri == NONE {
+            if !dofs.has_velocity(e[i] as usize) {
                 continue;
             }
             let g = t.gradient_moment(i);
-            for &nj in e {
-                let cj = dofs.pressure[nj as usize] as usize;
-                add(ri as usize, cj, g.x);
-                add(ri as usize + 1, cj, g.y);
+            for a in 0..2 {
+                let Some((r, w)) = dofs.component(e[i] as usize, a) else {
+                    continue;
+                };
+                for &nj in e {
+                    let cj = dofs.pressure[nj as usize] as usize;
+                    add(r, cj, w * g[a]);
+                }
             }
         }
     }
@@ -334,16 +383,17 @@ pub fn coupled_matrix_entries(
             let e = mesh.elements[pt.element as usize];
             let w = pt.weights;
             let nf: f64 = (0..3).map(|k| w[k] * n_f[e[k] as usize]).sum();
-            let rows = e.map(|i| dofs.velocity[i as usize]);
+            let e = e.map(|i| i as usize);
             for a in 0..3 {
                 for b in 0..3 {
-                    if rows[a] == NONE || rows[b] == NONE {
-                        continue;
-                    }
                     let value = pt.beta * w[a] * w[b] / nf;
-                    let (ra, rb) = (rows[a] as usize, rows[b] as usize);
-                    add(ra, rb, value);
-                    add(ra + 1, rb + 1, value);
+                    for c in 0..2 {
+                        if let (Some((ra, wa)), Some((rb, wb))) =
+                            (dofs.component(e[a], c), dofs.component(e[b], c))
+                        {
+                            add(ra, rb, wa * wb * value);
+                        }
+                    }
                 }
             }
         }
@@ -398,14 +448,13 @@ pub fn free_surface_tangent_entries(
         for (ii, &i) in ends.iter().enumerate() {
             let row = dofs.pressure[i] as usize;
             for (jj, &j) in ends.iter().enumerate() {
-                let col = dofs.velocity[j];
-                if col == NONE {
-                    continue;
-                }
                 let m = len / 6.0 * if ii == jj { 2.0 } else { 1.0 };
                 let c = pressure_scale * tau * mat.density / dt * m;
-                add(k, row, col as usize, c * n.x);
-                add(k, row, col as usize + 1, c * n.y);
+                for a in 0..2 {
+                    if let Some((col, w)) = dofs.component(j, a) {
+                        add(k, row, col, w * c * n[a]);
+                    }
+                }
             }
         }
     }
@@ -452,15 +501,15 @@ pub fn momentum_residual(
     r.fill(0.0);
     for (e, t) in mesh.elements.iter().zip(&geo.triangles) {
         let n = e.map(|i| i as usize);
-        if n.iter().all(|&i| dofs.velocity[i] == NONE) {
+        if !n.iter().any(|&i| dofs.has_velocity(i)) {
             continue;
         }
         let f = element_momentum_residual(e, t, mat, dt, s);
         for i in 0..3 {
-            let ri = dofs.velocity[n[i]];
-            if ri != NONE {
-                r[ri as usize] += f[i].x;
-                r[ri as usize + 1] += f[i].y;
+            for a in 0..2 {
+                if let Some((ri, w)) = dofs.component(n[i], a) {
+                    r[ri] += w * f[i][a];
+                }
             }
         }
     }
@@ -622,6 +671,110 @@ mod tests {
     use super::*;
     use crate::nodes::NodeKind;
     use std::collections::BTreeMap;
+
+    /// A floor of three wall nodes under a row of three fluid nodes, in four triangles; the
+    /// middle floor node (1) is under water. `kind_of_1` is its kind; with `slide` it slides.
+    fn floor(kind_of_1: NodeKind, slide: Option<Vec2>) -> (Nodes, Mesh) {
+        let mut nodes = Nodes::default();
+        for (i, x) in [-1.0, 0.0, 1.0].into_iter().enumerate() {
+            let kind = if i == 1 { kind_of_1 } else { NodeKind::Wall(0) };
+            nodes.push(Vec2::new(x, 0.0), Vec2::zeros(), 0.0, kind);
+        }
+        for x in [-1.0, 0.0, 1.0] {
+            nodes.push(Vec2::new(x, 1.0), Vec2::zeros(), 0.0, NodeKind::Fluid);
+        }
+        nodes.wall_edges = vec![(0, 1), (1, 2)];
+        nodes.slip = vec![None, slide, None];
+        let mesh = Mesh::from_elements(&nodes, vec![[0, 1, 4], [0, 4, 3], [1, 2, 5], [1, 5, 4]]);
+        (nodes, mesh)
+    }
+
+    /// A sliding wall node has one velocity unknown s, v = s t, and its rows and columns are
+    /// those of a free node projected on t: tᵀ K t on the diagonal, tᵀ K_(1, j) against a free
+    /// node j, t · Q against the pressures. On the free surface it keeps the wall's velocity.
+    #[test]
+    fn a_sliding_wall_node_has_the_projected_rows_of_a_free_node() {
+        let mat = Material {
+            density: 1000.0,
+            viscosity: 0.3,
+            bulk_modulus: 2.2e9,
+        };
+        let dt = 1e-3;
+        // Any unit tangent: the projection does not depend on the geometry.
+        let t = Vec2::new(0.8, 0.6);
+        let entries = |nodes: &Nodes, mesh: &Mesh| {
+            let dofs = DofMap::new(nodes, mesh);
+            let geo = StepGeometry::new(&nodes.x, mesh, &mat, dt);
+            let mut m = BTreeMap::new();
+            coupled_matrix_entries(
+                mesh,
+                &nodes.x,
+                &geo,
+                &dofs,
+                &mat,
+                dt,
+                2.0,
+                false,
+                None,
+                |r, c, v| *m.entry((r, c)).or_insert(0.0) += v,
+            );
+            (dofs, m)
+        };
+        let (free_nodes, free_mesh) = floor(NodeKind::Fluid, None);
+        let (free, k) = entries(&free_nodes, &free_mesh);
+        let (slide_nodes, slide_mesh) = floor(NodeKind::Wall(0), Some(t));
+        let (slide, ks) = entries(&slide_nodes, &slide_mesh);
+        assert_eq!(slide.n_velocity, free.n_velocity - 1);
+        assert_eq!(
+            slide.component(1, 0),
+            Some((slide.velocity[1] as usize, t.x))
+        );
+        assert_eq!(
+            slide.component(1, 1),
+            Some((slide.velocity[1] as usize, t.y))
+        );
+        assert_eq!(
+            slide.component(0, 0),
+            None,
+            "a corner keeps the wall's velocity"
+        );
+        let get = |m: &BTreeMap<(usize, usize), f64>, r: usize, c: usize| {
+            m.get(&(r, c)).copied().unwrap_or(0.0)
+        };
+        let comps = |d: &DofMap, i: usize| [0, 1].map(|a| d.component(i, a).unwrap().0);
+        let f1 = comps(&free, 1);
+        let s1 = slide.velocity[1] as usize;
+        let project = |r: [usize; 2], c: usize| t.x * get(&k, r[0], c) + t.y * get(&k, r[1], c);
+        let tkt = t.x * project(f1, f1[0]) + t.y * project(f1, f1[1]);
+        let scale = get(&k, f1[0], f1[0]);
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * scale;
+        assert!(
+            close(get(&ks, s1, s1), tkt),
+            "{} against {tkt}",
+            get(&ks, s1, s1)
+        );
+        for j in 3..6 {
+            for a in 0..2 {
+                let (fj, sj) = (comps(&free, j)[a], comps(&slide, j)[a]);
+                assert!(close(get(&ks, s1, sj), project(f1, fj)));
+                assert!(close(get(&ks, sj, s1), project(f1, fj)), "symmetric");
+            }
+        }
+        let (nvf, nvs) = (free.n_velocity, slide.n_velocity);
+        for i in 0..6 {
+            let (pf, ps) = (free.pressure[i] as usize, slide.pressure[i] as usize);
+            assert!(
+                close(get(&ks, s1, nvs + ps), project(f1, nvf + pf)),
+                "t · Q"
+            );
+        }
+        // In a mesh where node 1 is on the free surface (one triangle, with the fluid node at
+        // (−1, 1)), it keeps the wall's velocity: no unknown.
+        let (nodes, _) = floor(NodeKind::Wall(0), Some(t));
+        let mesh = Mesh::from_elements(&nodes, vec![[0, 1, 3]]);
+        let dofs = DofMap::new(&nodes, &mesh);
+        assert!(mesh.on_surface[1] && !dofs.has_velocity(1));
+    }
 
     /// The drag tangent that [`coupled_matrix_entries`] adds for one particle is β N_a N_b / n_f
     /// between the velocity unknowns of its element's nodes: symmetric, with the lumped nodal β
