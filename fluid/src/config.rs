@@ -244,7 +244,7 @@ pub struct RemeshParams {
     /// drift back (see `mesh::volume_control::displace_surface`). A calm surface has no
     /// triangle for the control to add or remove, and a level going up and down a steep wall
     /// loses what the wall rules drop; measured on a sloshing tank, 1.2% in 3.4 periods
-    /// without it (validation/README.md, "Sloshing"). False lets the drift stand.
+    /// without it (validation/README.md, "Sloshing tank"). False lets the drift stand.
     pub volume_surface_correction: bool,
 }
 

@@ -493,6 +493,55 @@ mod tests {
     use super::*;
 
     #[test]
+    fn slip_wall_nodes_slide_along_straight_stretches_only() {
+        use crate::config::{WallCondition, WallConfig};
+        let cfg: FluidConfig = toml::from_str(
+            "density = 1000.0\nviscosity = 1e-3\nbulk_modulus = 2.2e9\nspacing = 0.5\n\
+             regions = [{ rectangle = { min = [0.5, 0.5], max = [1.5, 1.0] } }]",
+        )
+        .unwrap();
+        let wall = |polyline: Vec<[f64; 2]>, condition| WallConfig {
+            polyline,
+            velocity: [0.0, 0.0],
+            condition,
+        };
+        let tangent = |walls: &[WallConfig], x: [f64; 2]| {
+            let n = seed(&cfg, walls, Vec2::new(0.0, -9.81)).unwrap();
+            let i = (0..n.len())
+                .find(|&i| (n.x[i] - Vec2::new(x[0], x[1])).norm() < 1e-12)
+                .unwrap();
+            n.slip_tangent(i)
+        };
+        let slip = WallCondition::Slip;
+        // One polyline: a corner keeps the wall's velocity, a vertex between collinear segments
+        // and the end of the polyline slide.
+        let tank = [wall(
+            vec![[0.0, 2.0], [0.0, 0.0], [1.0, 0.0], [2.0, 0.0]],
+            slip,
+        )];
+        assert_eq!(tangent(&tank, [0.0, 0.0]), None);
+        assert_eq!(tangent(&tank, [0.0, 1.0]), Some(Vec2::new(0.0, -1.0)));
+        assert_eq!(tangent(&tank, [1.0, 0.0]), Some(Vec2::new(1.0, 0.0)));
+        assert_eq!(tangent(&tank, [2.0, 0.0]), Some(Vec2::new(1.0, 0.0)));
+        // Two walls meeting on a line: the node they share slides only if both slide.
+        // (A third wall, apart, gives the walls' box the height of the water.)
+        let two = |c| {
+            [
+                wall(vec![[0.0, 0.0], [1.0, 0.0]], slip),
+                wall(vec![[1.0, 0.0], [2.0, 0.0]], c),
+                wall(vec![[3.0, 0.0], [3.0, 2.0]], WallCondition::NoSlip),
+            ]
+        };
+        assert_eq!(tangent(&two(slip), [1.0, 0.0]), Some(Vec2::new(1.0, 0.0)));
+        assert_eq!(tangent(&two(WallCondition::NoSlip), [1.0, 0.0]), None);
+        assert_eq!(
+            tangent(&two(WallCondition::NoSlip), [0.5, 0.0]),
+            Some(Vec2::new(1.0, 0.0))
+        );
+        assert_eq!(tangent(&two(WallCondition::NoSlip), [1.5, 0.0]), None);
+    }
+
+    #[test]
     fn wall_nodes_fall_where_a_region_corner_lies_on_the_wall() {
         // A wall from 1.51 m down to the floor beside water 1 m deep, h = 0.05: the even
         // division (30 pieces of 0.050333 m) would put no node at the surface.

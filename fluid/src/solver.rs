@@ -708,12 +708,24 @@ impl FluidSolver {
         }
         changes.control = mesh.control;
         self.mesh = mesh;
+        // A sliding wall node that no longer slides (dry, or where the surface meets the wall)
+        // starts the step at the wall's velocity: its velocity at tⁿ enters the mid-step mass
+        // balance, and its sliding speed would carry volume through the surface for one step.
+        for i in 0..self.nodes.slip.len() {
+            if let nodes::NodeKind::Wall(w) = self.nodes.kind[i] {
+                let slides = self.mesh.in_mesh[i] && !self.mesh.on_surface[i];
+                if self.nodes.slip[i].is_some() && !slides {
+                    self.nodes.v[i] = self.wall_velocity[w as usize];
+                }
+            }
+        }
         // What the control could not catch up: beyond h², the surface gives it back.
         let drift = self.remesh_volume_drift + self.volume() - before;
         if control.is_some() && params.volume_surface_correction && drift.abs() > catch_up {
             changes.surface_correction = crate::mesh::volume_control::displace_surface(
                 &mut self.nodes,
                 &self.mesh,
+                &self.walls,
                 -drift,
                 SURFACE_CORRECTION_MAX_SHIFT * h,
             );

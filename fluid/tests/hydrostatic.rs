@@ -27,9 +27,15 @@ fn tank_with_walls_out_of_step_with_the_spacing_stays_at_rest() {
 fn tank_with_slip_walls_stays_at_rest() {
     // Issue 2's check 1 with `condition = "slip"`: the wall nodes under water slide along the
     // walls (one velocity unknown each), the corners and the two contact nodes keep the walls'
-    // velocity. At rest nothing may slide.
+    // velocity. At rest nothing may slide: the speed bound holds for the sliding nodes too.
     let (cfg, mut walls) = common::tank(0.05, 1.0, "[solver]\ndt_max = 0.01");
     walls[0].condition = fluid::config::WallCondition::Slip;
+    let s = FluidSolver::new(cfg.clone(), &walls, [0.0, -9.81]).unwrap();
+    let dofs = fluid::fic::assembly::DofMap::new(&s.nodes, &s.mesh);
+    let sliding = dofs.slide.iter().filter(|t| t.is_some()).count();
+    // 19 nodes up each side wall below the surface (the 20th, at the surface, is the contact)
+    // and 19 along the floor between the corners.
+    assert_eq!(sliding, 19 + 2 * 19, "sliding wall nodes");
     check_tank_at_rest(cfg, &walls);
 }
 
@@ -44,7 +50,7 @@ fn check_tank_at_rest(cfg: fluid::config::FluidConfig, walls: &[fluid::config::W
         let r = s.step(2.0 - s.t).unwrap();
         assert!(r.converged);
         let speed = (0..s.nodes.len())
-            .filter(|&i| s.nodes.is_fluid(i))
+            .filter(|&i| s.nodes.is_fluid(i) || s.nodes.slip_tangent(i).is_some())
             .map(|i| s.nodes.v[i].norm())
             .fold(0.0, f64::max);
         max_speed = max_speed.max(speed);

@@ -69,9 +69,10 @@ fn a_sloshing_tank_keeps_its_volume_and_the_period_of_linear_theory() {
         100.0 * (period / expected - 1.0),
         crossings.len()
     );
-    // After every remesh the remeshes' drift is within h² (0.128% of the water here), and the
-    // solves keep the volume to about 1e-7: 0.125% measured, 1.16% without the surface
-    // correction.
+    // After every remesh the remeshes' drift is within h² (0.128% of the water here) unless the
+    // correction's limits stop it (a shift above 0.1 h, an element inverted, a wall crossed),
+    // and the solves keep the volume to about 1e-7: 0.125% measured, 1.16% without the
+    // correction. This checks that the correction acts whenever it should.
     assert!(error < 0.025f64.powi(2) / v0 + 1e-5, "volume error {error}");
     // Measured −1.5% at h = 0.025 and −1.1% at h = 0.0125 (validation/README.md, "Sloshing").
     assert!((period / expected - 1.0).abs() < 0.03, "period {period}");

@@ -41,7 +41,7 @@
 
 use super::alpha_shape::free_surface_edges;
 use super::{circumradius, signed_area, Mesh};
-use crate::nodes::{Nodes, Vec2};
+use crate::nodes::{Nodes, Vec2, WallSegment};
 
 /// The target and limits of the volume control.
 #[derive(Debug, Clone, Copy)]
@@ -239,14 +239,22 @@ pub fn control_volume(
 /// control can make up: a calm surface has no triangle across it to add or remove, and the
 /// wall rules' triangles at a steep wall are not the control's to choose, so a level that goes
 /// up and down a wall loses what the wall rules drop as it falls and do not take back as it
-/// rises (measured on a sloshing tank: 1.2% in 3.4 periods, validation/README.md, "Sloshing").
+/// rises (measured on a sloshing tank: 1.2% in 3.4 periods, validation/README.md, "Sloshing
+/// tank").
 ///
 /// A node's normal is the length-weighted mean of the outward normals of its free-surface
 /// edges; wall nodes stay. The volume is linear in δ to first order, with slope
 /// Σ_edges ∫ (moved normal)·n_edge ds; the shift is taken from that slope and corrected once by
-/// the change measured. Nothing moves (0 is returned) if the surface has no fluid node to move
-/// or a shift would invert an element.
-pub fn displace_surface(nodes: &mut Nodes, mesh: &Mesh, change: f64, max_shift: f64) -> f64 {
+/// the change measured. Nothing moves (0 is returned) if the surface has no fluid node to move,
+/// or a shift would invert an element or take a node across one of the `walls`. The wall nodes
+/// stay, so the surface edge beside a wall tilts by the shift.
+pub fn displace_surface(
+    nodes: &mut Nodes,
+    mesh: &Mesh,
+    walls: &[WallSegment],
+    change: f64,
+    max_shift: f64,
+) -> f64 {
     let n = nodes.len();
     let mut normal = vec![Vec2::zeros(); n];
     for s in &mesh.free_surface {
@@ -288,7 +296,10 @@ pub fn displace_surface(nodes: &mut Nodes, mesh: &Mesh, change: f64, max_shift: 
             .elements
             .iter()
             .any(|e| signed_area(&nodes.x, e) <= 0.0);
-        (!inverted).then(|| mesh.volume(&nodes.x) - v0)
+        let crossed = (0..normal.len()).any(|i| {
+            normal[i] != Vec2::zeros() && walls.iter().any(|w| w.crossed_by(home[i], nodes.x[i]))
+        });
+        (!inverted && !crossed).then(|| mesh.volume(&nodes.x) - v0)
     };
     let clamp = |d: f64| d.clamp(-max_shift, max_shift);
     let mut shift = clamp(change / slope);
@@ -359,7 +370,7 @@ mod tests {
         let v0 = mesh.volume(&n.x);
         assert!((v0 - 2.0).abs() < 1e-12);
         let home = n.x.clone();
-        let made = displace_surface(&mut n, &mesh, 0.05, 0.1);
+        let made = displace_surface(&mut n, &mesh, &[], 0.05, 0.1);
         let v = mesh.volume(&n.x);
         // The volume is quadratic in the shift, and the secant step through zero leaves part of
         // the quadratic term: 4e-5 of the change for this shift of 0.021, a fiftieth of
@@ -384,7 +395,7 @@ mod tests {
         );
         // A shift larger than the limit is cut to it, and a volume taken out moves it in.
         let (mut n, mesh) = layer();
-        let made = displace_surface(&mut n, &mesh, -0.05, 1e-3);
+        let made = displace_surface(&mut n, &mesh, &[], -0.05, 1e-3);
         assert!((n.x[4].y - (1.0 - 1e-3)).abs() < 1e-12);
         assert!(made < 0.0 && made > -0.05);
     }
