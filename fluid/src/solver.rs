@@ -133,6 +133,10 @@ pub struct StepReport {
     /// The fluid's momentum right after this step's remesh (as `momentum.fluid_momentum`): what
     /// the remesh changed is this less the end of the step before.
     pub momentum_after_remesh: Vec2,
+    /// The fluid's kinetic plus potential energy right after this step's remesh
+    /// ([`FluidSolver::kinetic_energy`] + [`FluidSolver::potential_energy`]), J per m: what the
+    /// remesh changed is this less the end of the step before.
+    pub energy_after_remesh: f64,
 }
 
 /// The fluid's momentum, weight and the walls' force on it at the end of a step, per unit
@@ -538,6 +542,20 @@ impl FluidSolver {
             .sum()
     }
 
+    /// Potential energy of the mesh's fluid in gravity, −ρ ∫ g·x dV, J per m (zero at the origin).
+    pub fn potential_energy(&self) -> f64 {
+        let x = &self.nodes.x;
+        let rho = self.material.density;
+        self.mesh
+            .elements
+            .iter()
+            .map(|e| {
+                let centroid = e.iter().map(|&i| x[i as usize]).sum::<Vec2>() / 3.0;
+                -rho * signed_area(x, e) * self.gravity.dot(&centroid)
+            })
+            .sum()
+    }
+
     /// Advances one step of at most `dt_limit` seconds (the caller's end time or output time).
     pub fn step(&mut self, dt_limit: f64) -> Result<StepReport, FluidError> {
         self.step_coupled(dt_limit, &mut crate::coupling::NoCoupling)
@@ -558,6 +576,7 @@ impl FluidSolver {
         report.changes = self.remesh();
         report.volume_after_remesh = self.volume();
         report.momentum_after_remesh = self.fluid_momentum();
+        report.energy_after_remesh = self.kinetic_energy() + self.potential_energy();
         self.times.remesh += t0.elapsed().as_secs_f64();
 
         let mut dt = self.time_step().min(dt_limit);

@@ -11,9 +11,22 @@
 use fluid::config::{FluidConfig, WallConfig};
 use fluid::FluidSolver;
 
-/// x of the fluid's centroid less the tank's middle, m, and the volume, m², at every step to
-/// `t_end`, with `extra` appended to the fluid table.
-fn slosh(extra: &str, t_end: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+/// What a run of [`slosh`] records at every step.
+struct Run {
+    t: Vec<f64>,
+    /// x of the fluid's centroid less the tank's middle, m.
+    xc: Vec<f64>,
+    /// Volume, m², from t = 0.
+    volume: Vec<f64>,
+    /// The sloshing energy at t = 0 (kinetic plus potential above the rest state of the same
+    /// volume, J per m), its changes in the remeshes and in the solves over the run, and of the
+    /// remeshes' those where the surface correction acted and those where only the volume
+    /// control's triangles did.
+    energy: [f64; 5],
+}
+
+/// The tank to `t_end`, with `extra` appended to the fluid table.
+fn slosh(extra: &str, t_end: f64) -> Run {
     let cfg: FluidConfig = toml::from_str(&format!(
         "density = 1000.0\nviscosity = 1e-3\nbulk_modulus = 2.2e9\nspacing = 0.025\n\
          regions = [{{ polygon = {{ vertices = [[0.0, 0.0], [1.0, 0.0], [1.0, 0.45], [0.0, 0.55]] }} }}]\n\
@@ -26,9 +39,30 @@ fn slosh(extra: &str, t_end: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         condition: Default::default(),
     }];
     let mut s = FluidSolver::new(cfg, &walls, [0.0, -9.81]).unwrap();
-    let (mut t, mut xc, mut volume) = (vec![], vec![], vec![s.volume()]);
+    // At rest a volume V fills the tank 1 m wide to the height V: potential energy ρ g V²/2.
+    let above_rest = |e: f64, v: f64| e - 1000.0 * 9.81 * 0.5 * v * v;
+    let energy_of =
+        |s: &FluidSolver| above_rest(s.kinetic_energy() + s.potential_energy(), s.mesh_volume());
+    let mut run = Run {
+        t: vec![],
+        xc: vec![],
+        volume: vec![s.volume()],
+        energy: [energy_of(&s), 0.0, 0.0, 0.0, 0.0],
+    };
+    let mut last = run.energy[0];
     while s.t < t_end - 1e-12 {
-        assert!(s.step(t_end - s.t).unwrap().converged);
+        let r = s.step(t_end - s.t).unwrap();
+        assert!(r.converged);
+        let after_remesh = above_rest(r.energy_after_remesh, r.volume_after_remesh);
+        let now = energy_of(&s);
+        run.energy[1] += after_remesh - last;
+        if r.changes.surface_correction != 0.0 {
+            run.energy[3] += after_remesh - last;
+        } else if r.changes.control.added + r.changes.control.removed > 0 {
+            run.energy[4] += after_remesh - last;
+        }
+        run.energy[2] += now - after_remesh;
+        last = now;
         let (mut area, mut moment) = (0.0, 0.0);
         for e in &s.mesh.elements {
             let p = e.map(|i| s.nodes.x[i as usize]);
@@ -36,16 +70,27 @@ fn slosh(extra: &str, t_end: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
             area += a;
             moment += a * (p[0].x + p[1].x + p[2].x) / 3.0;
         }
-        t.push(s.t);
-        xc.push(moment / area - 0.5);
-        volume.push(s.volume());
+        run.t.push(s.t);
+        run.xc.push(moment / area - 0.5);
+        run.volume.push(s.volume());
     }
-    (t, xc, volume)
+    let [e0, remesh, solve, corrected, controlled] = run.energy;
+    println!(
+        "sloshing energy at the end {:.3} E0: the remeshes changed it by {:+.3} E0 ({:+.3} E0 in \
+         those with a surface correction, {:+.3} E0 in the others where the volume control \
+         acted), the solves by {:+.3} E0",
+        1.0 + (remesh + solve) / e0,
+        remesh / e0,
+        corrected / e0,
+        controlled / e0,
+        solve / e0
+    );
+    run
 }
 
 #[test]
 fn a_sloshing_tank_keeps_its_volume_and_the_period_of_linear_theory() {
-    let (t, xc, volume) = slosh("", 4.0);
+    let Run { t, xc, volume, .. } = slosh("", 4.0);
     let v0 = volume[0];
     let error = volume
         .iter()
@@ -76,4 +121,19 @@ fn a_sloshing_tank_keeps_its_volume_and_the_period_of_linear_theory() {
     assert!(error < 0.025f64.powi(2) / v0 + 1e-5, "volume error {error}");
     // Measured −1.5% at h = 0.025 and −1.1% at h = 0.0125 (validation/README.md, "Sloshing").
     assert!((period / expected - 1.0).abs() < 0.03, "period {period}");
+}
+
+/// The same run without `volume_surface_correction`, for its figures in validation/README.md
+/// (`cargo test --release -p fluid --test sloshing -- --ignored --nocapture`).
+#[test]
+#[ignore]
+fn without_the_surface_correction() {
+    let run = slosh("[remesh]\nvolume_surface_correction = false", 4.0);
+    let v0 = run.volume[0];
+    let error = run
+        .volume
+        .iter()
+        .map(|v| (v / v0 - 1.0).abs())
+        .fold(0.0, f64::max);
+    println!("volume error {:.3}%", 100.0 * error);
 }
