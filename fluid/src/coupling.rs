@@ -461,7 +461,7 @@ pub struct Distribution {
 /// n_f stays at or above `min_fraction`: where particles crowd into the small volume of a
 /// free-surface node (a cloud entering the water), Eq. 2 on the mesh's resolution gives
 /// values no packing has, down to zero. The excess is first spread to neighbouring nodes
-/// ([`spill_over`]); only where the whole neighbourhood is full is n_f held at the limit, and
+/// (`spill_over`); only where the whole neighbourhood is full is n_f held at the limit, and
 /// that is reported (`Distribution::limited`, counted in `summary.json`), not silent.
 #[allow(clippy::too_many_arguments)]
 pub fn particles_to_nodes(

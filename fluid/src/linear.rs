@@ -30,7 +30,7 @@ use faer::{Par, Side};
 
 /// A symmetric matrix assembled from its lower-triangle entries (row ≥ col), duplicates summed.
 ///
-/// Entries go into one bucket per column; [`LowerTriplets::compress`] sorts each bucket (a few
+/// Entries go into one bucket per column; `LowerTriplets::compress` sorts each bucket (a few
 /// dozen entries) and merges duplicates into compressed-column form. This avoids a global sort of
 /// all element contributions, which dominated the pattern construction.
 #[derive(Debug, Default, Clone)]

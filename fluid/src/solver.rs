@@ -58,7 +58,7 @@
 //! penalty. One p̄ for the whole mesh would let volume pass between bodies that do not touch
 //! (measured: a pool at rest next to the piston test gained 1.4% in 0.5 s). The p̄_c are implicit,
 //! low-rank terms of the coupled matrix solved by the Woodbury identity with the step's
-//! factorization ([`SurfaceMeans`]). Measured on the dam break at a/40 to t = 1 s: the solves
+//! factorization (`SurfaceMeans`). Measured on the dam break at a/40 to t = 1 s: the solves
 //! change the volume by −0.003% (−4.6% without), and the conservation error to T = 8 is 0.016%
 //! at the default step and at twice it (0.71% and 1.22% without).
 //!

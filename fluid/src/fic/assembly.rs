@@ -80,10 +80,10 @@ impl DofMap {
         d
     }
 
-    /// Velocity component `a` (0: x, 1: y) of node `i` in terms of the unknowns: v_i[a] =
+    /// Velocity component `a` (0: x, 1: y) of node `i` in terms of the unknowns: `v_i[a]` =
     /// (known part) + w · unknown u for `Some((u, w))`; `None` when the component is prescribed.
     /// A fluid node's component a is its unknown a with w = 1; a sliding wall node's components
-    /// are both its one unknown s, with w = t[a]. Assembling every element term through this
+    /// are both its one unknown s, with w = `t[a]`. Assembling every element term through this
     /// map (rows and columns) is the rotation of a sliding node's 2 × 2 blocks into the wall's
     /// frame with the normal row and column dropped.
     #[inline]
@@ -319,7 +319,7 @@ impl SurfaceBodies {
     }
 }
 
-/// Entries of Q (Box 1), Q_ij[a] = ∫ ∂_a N_i N_j dV, passed to `add(velocity row, pressure
+/// Entries of Q (Box 1), `Q_ij[a]` = ∫ ∂_a N_i N_j dV, passed to `add(velocity row, pressure
 /// column, value)`.
 pub fn gradient_matrix_entries(
     mesh: &Mesh,

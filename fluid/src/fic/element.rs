@@ -3,10 +3,10 @@
 //!
 //! With ∇N_i the (constant) shape-function gradients and V the element volume:
 //! - M0_ij = ρ ∫ N_i N_j I = ρ V (1 + δ_ij) / ((D+1)(D+2)) I            (consistent mass)
-//! - K_ij[a][b] = ∫ B_iᵀ D B_j = μ V (δ_ab ∇N_i·∇N_j + ∂_b N_i ∂_a N_j − ⅔ ∂_a N_i ∂_b N_j)
-//!   (the tensor form of Box 1's D = 2μ [⅔ −⅓ 0; −⅓ ⅔ 0; 0 0 ½], i.e. 2μ ε(w):ε'(v))
-//! - K_v,ij[a][b] = θ Δt κ V ∂_a N_i ∂_b N_j                           (Eq. 28c)
-//! - Q_ij[a] = ∫ ∂_a N_i N_j = V ∂_a N_i / (D+1)
+//! - `K_ij[a][b]` = ∫ B_iᵀ D B_j = μ V (δ_ab ∇N_i·∇N_j + ∂_b N_i ∂_a N_j − ⅔ ∂_a N_i ∂_b N_j)
+//!   (the tensor form of Box 1's D = 2μ \[⅔ −⅓ 0; −⅓ ⅔ 0; 0 0 ½\], i.e. 2μ ε(w):ε'(v))
+//! - `K_v,ij[a][b]` = θ Δt κ V ∂_a N_i ∂_b N_j                           (Eq. 28c)
+//! - `Q_ij[a]` = ∫ ∂_a N_i N_j = V ∂_a N_i / (D+1)
 //! - M1_ij = ∫ N_i N_j / κ,  L_ij = τ V ∇N_i·∇N_j
 //! - τ = (8μ/(l^e)² + 2ρ/Δt)⁻¹ with l^e = 2 V^(1/D)                    (Eq. 22)
 
@@ -72,7 +72,7 @@ impl<const D: usize, const NN: usize> Simplex<D, NN> {
         1.0 / (8.0 * viscosity / (self.length * self.length) + 2.0 * density / dt)
     }
 
-    /// Viscous block K_ij[a][b] (Box 1).
+    /// Viscous block `K_ij[a][b]` (Box 1).
     #[inline]
     pub fn viscous(&self, viscosity: f64, i: usize, j: usize, a: usize, b: usize) -> f64 {
         let (gi, gj) = (&self.grad[i], &self.grad[j]);
@@ -80,7 +80,7 @@ impl<const D: usize, const NN: usize> Simplex<D, NN> {
         viscosity * self.volume * (diag + gi[b] * gj[a] - (2.0 / 3.0) * gi[a] * gj[b])
     }
 
-    /// Bulk tangent block K_v,ij[a][b] of Eq. (28c) for a given θ Δt κ.
+    /// Bulk tangent block `K_v,ij[a][b]` of Eq. (28c) for a given θ Δt κ.
     #[inline]
     pub fn bulk(&self, theta_dt_kappa: f64, i: usize, j: usize, a: usize, b: usize) -> f64 {
         theta_dt_kappa * self.volume * self.grad[i][a] * self.grad[j][b]
