@@ -732,8 +732,7 @@ impl FluidSolver {
         // balance, and its sliding speed would carry volume through the surface for one step.
         for i in 0..self.nodes.slip.len() {
             if let nodes::NodeKind::Wall(w) = self.nodes.kind[i] {
-                let slides = self.mesh.in_mesh[i] && !self.mesh.on_surface[i];
-                if self.nodes.slip[i].is_some() && !slides {
+                if DofMap::sliding(&self.nodes, &self.mesh, i).is_none() {
                     self.nodes.v[i] = self.wall_velocity[w as usize];
                 }
             }
@@ -919,14 +918,14 @@ impl FluidSolver {
                 }
             }
 
-            // Step 4: ⁿ⁺¹x^{k+1} = ⁿx + ½(ⁿ⁺¹v^{k+1} + ⁿv) Δt (Eq. 31a); walls move rigidly,
-            // sliding wall nodes with their wall (their tangential velocity is the fluid's there).
+            // Step 4: ⁿ⁺¹x^{k+1} = ⁿx + ½(ⁿ⁺¹v^{k+1} + ⁿv) Δt (Eq. 31a); wall nodes move with
+            // their wall (a sliding node's tangential velocity is the fluid's there, not its own).
             for i in 0..n {
                 self.nodes.x[i] = match self.nodes.kind[i] {
-                    nodes::NodeKind::Wall(w) if self.nodes.slip_tangent(i).is_some() => {
+                    nodes::NodeKind::Wall(w) => {
                         self.scratch.x_old[i] + self.wall_velocity[w as usize] * dt
                     }
-                    _ => {
+                    nodes::NodeKind::Fluid => {
                         self.scratch.x_old[i]
                             + (self.nodes.v[i] + self.scratch.v_old[i]) * (0.5 * dt)
                     }

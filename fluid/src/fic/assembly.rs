@@ -70,7 +70,7 @@ impl DofMap {
                 if nodes.is_fluid(i) {
                     d.velocity[i] = d.n_velocity as u32;
                     d.n_velocity += 2;
-                } else if let Some(t) = nodes.slip_tangent(i).filter(|_| !mesh.on_surface[i]) {
+                } else if let Some(t) = Self::sliding(nodes, mesh, i) {
                     d.velocity[i] = d.n_velocity as u32;
                     d.slide[i] = Some(t);
                     d.n_velocity += 1;
@@ -78,6 +78,14 @@ impl DofMap {
             }
         }
         d
+    }
+
+    /// The tangent along which wall node `i` slides in `mesh`: a slip wall node in the mesh and
+    /// not on its free surface (see [`DofMap::new`]).
+    pub fn sliding(nodes: &Nodes, mesh: &Mesh, i: usize) -> Option<Vec2> {
+        nodes
+            .slip_tangent(i)
+            .filter(|_| mesh.in_mesh[i] && !mesh.on_surface[i])
     }
 
     /// Velocity component `a` (0: x, 1: y) of node `i` in terms of the unknowns: `v_i[a]` =

@@ -255,13 +255,19 @@ pub fn displace_surface(
     change: f64,
     max_shift: f64,
 ) -> f64 {
-    let n = nodes.len();
-    let mut normal = vec![Vec2::zeros(); n];
-    for s in &mesh.free_surface {
-        let (a, b) = (s.a as usize, s.b as usize);
-        let e = nodes.x[b] - nodes.x[a];
-        // Outward, to the right of a → b, scaled by the edge's length.
-        let out = Vec2::new(e.y, -e.x);
+    // Each free-surface edge's ends and outward normal (to the right of a → b) scaled by its
+    // length.
+    let edges: Vec<(usize, usize, Vec2)> = mesh
+        .free_surface
+        .iter()
+        .map(|s| {
+            let (a, b) = (s.a as usize, s.b as usize);
+            let e = nodes.x[b] - nodes.x[a];
+            (a, b, Vec2::new(e.y, -e.x))
+        })
+        .collect();
+    let mut normal = vec![Vec2::zeros(); nodes.len()];
+    for &(a, b, out) in &edges {
         normal[a] += out;
         normal[b] += out;
     }
@@ -273,15 +279,9 @@ pub fn displace_surface(
             Vec2::zeros()
         };
     }
-    let slope: f64 = mesh
-        .free_surface
+    let slope: f64 = edges
         .iter()
-        .map(|s| {
-            let (a, b) = (s.a as usize, s.b as usize);
-            let e = nodes.x[b] - nodes.x[a];
-            let out = Vec2::new(e.y, -e.x);
-            0.5 * (normal[a] + normal[b]).dot(&out)
-        })
+        .map(|&(a, b, out)| 0.5 * (normal[a] + normal[b]).dot(&out))
         .sum();
     if slope <= 0.0 || change == 0.0 {
         return 0.0;
@@ -302,21 +302,19 @@ pub fn displace_surface(
         (!inverted && !crossed).then(|| mesh.volume(&nodes.x) - v0)
     };
     let clamp = |d: f64| d.clamp(-max_shift, max_shift);
-    let mut shift = clamp(change / slope);
-    let Some(made) = place(nodes, shift) else {
+    let first = clamp(change / slope);
+    let made = place(nodes, first).and_then(|made| {
+        let shift = if made != 0.0 {
+            clamp(first * change / made)
+        } else {
+            first
+        };
+        place(nodes, shift)
+    });
+    made.unwrap_or_else(|| {
         nodes.x.copy_from_slice(&home);
-        return 0.0;
-    };
-    if made != 0.0 {
-        shift = clamp(shift * change / made);
-    }
-    match place(nodes, shift) {
-        Some(made) => made,
-        None => {
-            nodes.x.copy_from_slice(&home);
-            0.0
-        }
-    }
+        0.0
+    })
 }
 
 #[cfg(test)]
