@@ -23,6 +23,8 @@ struct Run {
     /// remeshes' those where the surface correction acted and those where only the volume
     /// control's triangles did.
     energy: [f64; 5],
+    /// The least and the largest sloshing energy over the run, J per m.
+    energy_range: (f64, f64),
 }
 
 /// The tank to `t_end`, with `extra` appended to the fluid table.
@@ -48,6 +50,7 @@ fn slosh(extra: &str, t_end: f64) -> Run {
         xc: vec![],
         volume: vec![s.volume()],
         energy: [energy_of(&s), 0.0, 0.0, 0.0, 0.0],
+        energy_range: (energy_of(&s), energy_of(&s)),
     };
     let mut last = run.energy[0];
     while s.t < t_end - 1e-12 {
@@ -63,6 +66,7 @@ fn slosh(extra: &str, t_end: f64) -> Run {
         }
         run.energy[2] += now - after_remesh;
         last = now;
+        run.energy_range = (run.energy_range.0.min(now), run.energy_range.1.max(now));
         let (mut area, mut moment) = (0.0, 0.0);
         for e in &s.mesh.elements {
             let p = e.map(|i| s.nodes.x[i as usize]);
@@ -78,12 +82,14 @@ fn slosh(extra: &str, t_end: f64) -> Run {
     println!(
         "sloshing energy at the end {:.3} E0: the remeshes changed it by {:+.3} E0 ({:+.3} E0 in \
          those with a surface correction, {:+.3} E0 in the others where the volume control \
-         acted), the solves by {:+.3} E0",
+         acted), the solves by {:+.3} E0; over the run from {:.3} to {:.3} E0",
         1.0 + (remesh + solve) / e0,
         remesh / e0,
         corrected / e0,
         controlled / e0,
-        solve / e0
+        solve / e0,
+        run.energy_range.0 / e0,
+        run.energy_range.1 / e0
     );
     run
 }

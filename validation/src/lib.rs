@@ -4,6 +4,7 @@
 use anyhow::{bail, Context, Result};
 use std::path::Path;
 
+pub mod convergence;
 pub mod dam_break;
 pub mod dem;
 pub mod plot;

@@ -5,7 +5,7 @@
 //! Usage (the coupler must be built first):
 //! `cargo build --release && cargo run --release -p validation --bin work_precision -- \
 //!     [--resolutions 20,40,80] [--cfl 1,0.5] [--t-end 0.4] [--front-depths 0.025,0.05,0.1] \
-//!     [--out out/work_precision] [--reuse] [--viscosity 0.1] [--alpha 1.3] \
+//!     [--out out/work_precision] [--reuse [--no-run]] [--viscosity 0.1] [--alpha 1.3] \
 //!     [--wall-contact-tracking]`
 //! Writes `work_precision.csv`, `work_precision_front.png` and `work_precision_volume.png`.
 
@@ -13,6 +13,7 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use validation::convergence::{fit_order, Level};
 use validation::dam_break::{errors, Curves, Setup, FRONT_WINDOW};
 use validation::plot::{lines, Curve};
 use validation::{interpolate, workspace_root, Series};
@@ -40,6 +41,11 @@ struct Args {
     /// summary says it completed (to resume a sweep, or to redo the table and plots only).
     #[arg(long)]
     reuse: bool,
+    /// With `--reuse`: start no run, and report on those of the sweep already in the output
+    /// folder (to combine sweeps made separately, such as a few runs at a finer resolution
+    /// with many at the coarser ones).
+    #[arg(long, requires = "reuse")]
+    no_run: bool,
     /// Dynamic viscosity μ, Pa s, in place of the scene's (water, 1e-3): the runs are named
     /// with it. To see whether the tip converges once the floor's viscous layer is resolved.
     #[arg(long)]
@@ -118,6 +124,10 @@ fn main() -> Result<()> {
             if args.reuse && completed_with(&dir, &scene_path, &text) {
                 eprintln!("reusing {name}");
                 results.push(evaluate(&dir, n, cfl, a, &root, &args.front_depths)?);
+                continue;
+            }
+            if args.no_run {
+                eprintln!("{name}: not in {}, left out (--no-run)", args.out.display());
                 continue;
             }
             std::fs::write(&scene_path, &text)?;
@@ -356,6 +366,45 @@ fn plot(out: &Path, results: &[RunResult]) -> Result<()> {
     Ok(())
 }
 
+/// The least-squares order of the means (`validation::convergence`), with the resolutions left
+/// out because their runs do not scatter (at a/10 the step is `dt_max` at every factor).
+fn report_fit(levels: &[Level], unweighed: &[String]) {
+    let left_out = if unweighed.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " ({} left out: no scatter among its runs to weigh it by)",
+            unweighed.join(", ")
+        )
+    };
+    let Some(f) = fit_order(levels, P_SCAN) else {
+        println!("  least-squares order: too few resolutions with a scatter{left_out}");
+        return;
+    };
+    let bound = |b: Option<f64>, side: &str, end: f64| match b {
+        Some(p) => format!("{p:.2}"),
+        None => format!("{side} {end} (unbounded)"),
+    };
+    let used: Vec<String> = levels
+        .iter()
+        .map(|l| format!("a/{}", (1.0 / l.h).round()))
+        .collect();
+    println!(
+        "  least-squares order over {}{left_out}: p = {:.2}, χ² within 1 of its least for \
+         p from {} to {}; Z(h → 0) = {:.3}, χ² = {:.2} with {} degrees of freedom",
+        used.join(", "),
+        f.p,
+        bound(f.p_low, "below", P_SCAN.0),
+        bound(f.p_high, "above", P_SCAN.1),
+        f.phi0,
+        f.chi2,
+        f.dof
+    );
+}
+
+/// The orders the least-squares fit scans.
+const P_SCAN: (f64, f64) = (0.1, 6.0);
+
 /// Observed order of a front measure Z(T = 2) from successive halvings, for each time-step
 /// factor and for the mean over the factors: p = log2(|Z_h − Z_h/2| / |Z_h/2 − Z_h/4|). The
 /// mean is printed with the spread (sample standard deviation) over the factors: the front's
@@ -400,6 +449,8 @@ fn report_order(label: &str, results: &[RunResult], z_of: &dyn Fn(&RunResult) ->
     if cfls.len() > 1 {
         let mut means = Vec::new();
         let mut shown = Vec::new();
+        let mut levels = Vec::new();
+        let mut unweighed = Vec::new();
         for &n in &ns {
             let z: Vec<f64> = results.iter().filter(|r| r.n == n).map(z_of).collect();
             let m = z.iter().sum::<f64>() / z.len() as f64;
@@ -410,11 +461,23 @@ fn report_order(label: &str, results: &[RunResult], z_of: &dyn Fn(&RunResult) ->
             };
             means.push((n, m));
             shown.push(format!("a/{n} {m:.3} ± {sd:.3} ({} runs)", z.len()));
+            // Runs that are all alike (at a/10 the step is `dt_max` at every factor) have no
+            // scatter to weigh their mean by; the rounding of their mean would give one.
+            if z.len() > 1 && z.iter().any(|&v| v != z[0]) {
+                levels.push(Level {
+                    h: 1.0 / n,
+                    mean: m,
+                    standard_error: sd / (z.len() as f64).sqrt(),
+                });
+            } else {
+                unweighed.push(format!("a/{n}"));
+            }
         }
         println!(
             "{label} at T = 2, mean over the factors: {}",
             shown.join(", ")
         );
         order(&means);
+        report_fit(&levels, &unweighed);
     }
 }
