@@ -127,7 +127,10 @@ fn main() -> Result<()> {
                 continue;
             }
             if args.no_run {
-                eprintln!("{name}: not in {}, left out (--no-run)", args.out.display());
+                eprintln!(
+                    "{name}: no completed run of this scene in {}, left out (--no-run)",
+                    args.out.display()
+                );
                 continue;
             }
             std::fs::write(&scene_path, &text)?;
