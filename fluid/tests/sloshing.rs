@@ -45,12 +45,13 @@ fn slosh(extra: &str, t_end: f64) -> Run {
     let above_rest = |e: f64, v: f64| e - 1000.0 * 9.81 * 0.5 * v * v;
     let energy_of =
         |s: &FluidSolver| above_rest(s.kinetic_energy() + s.potential_energy(), s.mesh_volume());
+    let e0 = energy_of(&s);
     let mut run = Run {
         t: vec![],
         xc: vec![],
         volume: vec![s.volume()],
-        energy: [energy_of(&s), 0.0, 0.0, 0.0, 0.0],
-        energy_range: (energy_of(&s), energy_of(&s)),
+        energy: [e0, 0.0, 0.0, 0.0, 0.0],
+        energy_range: (e0, e0),
     };
     let mut last = run.energy[0];
     while s.t < t_end - 1e-12 {

@@ -117,13 +117,20 @@ pub fn fit_order(levels: &[Level], p_range: (f64, f64)) -> Option<OrderFit> {
         p_at(best.saturating_sub(1)),
         p_at((best + 1).min(SCAN_STEPS)),
     );
+    // Each step keeps one interior point and its χ², and evaluates the other.
     let g = 0.5 * (5f64.sqrt() - 1.0);
+    let chi2_at = |p: f64| linear_fit(levels, p).0;
+    let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+    let (mut fc, mut fd) = (chi2_at(c), chi2_at(d));
     for _ in 0..60 {
-        let (c, d) = (b - g * (b - a), a + g * (b - a));
-        if linear_fit(levels, c).0 <= linear_fit(levels, d).0 {
-            b = d;
+        if fc <= fd {
+            (b, d, fd) = (d, c, fc);
+            c = b - g * (b - a);
+            fc = chi2_at(c);
         } else {
-            a = c;
+            (a, c, fc) = (c, d, fd);
+            d = a + g * (b - a);
+            fd = chi2_at(d);
         }
     }
     let p = 0.5 * (a + b);
