@@ -117,25 +117,10 @@ pub const FRONT_WINDOW: (f64, f64) = (0.5, 3.0);
 /// The run must reach every experimental front point of [`FRONT_WINDOW`]: a shorter run is an
 /// error, not an RMS over the points it happens to reach (which would be zero for none).
 pub fn errors(c: &Curves, reference_dir: &Path) -> Result<Errors> {
-    let front =
-        read_reference(&reference_dir.join("martin_moyce_1952_surge_front_a2.25in_n2eq2.csv"))?;
+    let front = read_reference(&reference_dir.join(FRONT_TABLE))?;
     let height =
         read_reference(&reference_dir.join("martin_moyce_1952_residual_height_a2.25in_n2eq2.csv"))?;
-    let window: Vec<(f64, f64)> = front
-        .iter()
-        .copied()
-        .filter(|(t, _)| (FRONT_WINDOW.0..=FRONT_WINDOW.1).contains(t))
-        .collect();
-    let needed = window.last().map_or(FRONT_WINDOW.1, |p| p.0);
-    let reached = c.t_front.last().copied().unwrap_or(0.0);
-    if reached < needed {
-        bail!(
-            "the run ends at T = {reached:.3}; the comparison with Martin & Moyce needs it to \
-             reach T = {needed} (their last front point in {} <= T <= {})",
-            FRONT_WINDOW.0,
-            FRONT_WINDOW.1
-        );
-    }
+    let window = compared_points(c, &front)?;
     let rms = |shift: f64| -> f64 {
         let e: Vec<f64> = window
             .iter()
@@ -166,10 +151,7 @@ pub fn errors(c: &Curves, reference_dir: &Path) -> Result<Errors> {
         .collect();
     let (_, speed) = linear_fit(&fit_sim);
     let (_, speed_exp) = linear_fit(&fit_exp);
-    let rel: Vec<f64> = window
-        .iter()
-        .filter_map(|&(t, z)| interpolate(&c.t_front, &c.z, t).map(|zs| (zs - z) / z))
-        .collect();
+    let rel: Vec<f64> = relative_errors(c, &window).iter().map(|p| p.1).collect();
     let return_wave_tau = return_wave(c);
     let height_rms_until = |scale: f64, until: f64| {
         let e: Vec<f64> = height
@@ -197,6 +179,47 @@ pub fn errors(c: &Curves, reference_dir: &Path) -> Result<Errors> {
             return_wave_tau.unwrap_or(f64::INFINITY),
         ),
     })
+}
+
+/// The surge-front table (Table 2) in the reference folder.
+const FRONT_TABLE: &str = "martin_moyce_1952_surge_front_a2.25in_n2eq2.csv";
+
+/// The experimental points of `front` in [`FRONT_WINDOW`], once the run is known to reach the
+/// last of them.
+fn compared_points(c: &Curves, front: &[(f64, f64)]) -> Result<Vec<(f64, f64)>> {
+    let window: Vec<(f64, f64)> = front
+        .iter()
+        .copied()
+        .filter(|(t, _)| (FRONT_WINDOW.0..=FRONT_WINDOW.1).contains(t))
+        .collect();
+    let needed = window.last().map_or(FRONT_WINDOW.1, |p| p.0);
+    let reached = c.t_front.last().copied().unwrap_or(0.0);
+    if reached < needed {
+        bail!(
+            "the run ends at T = {reached:.3}; the comparison with Martin & Moyce needs it to \
+             reach T = {needed} (their last front point in {} <= T <= {})",
+            FRONT_WINDOW.0,
+            FRONT_WINDOW.1
+        );
+    }
+    Ok(window)
+}
+
+/// (T, (Z − Z_exp) / Z_exp) at each of the experimental points `window`, no shift.
+fn relative_errors(c: &Curves, window: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    window
+        .iter()
+        .filter_map(|&(t, z)| interpolate(&c.t_front, &c.z, t).map(|zs| (t, (zs - z) / z)))
+        .collect()
+}
+
+/// The unshifted relative front error (Z − Z_exp) / Z_exp at each experimental point of
+/// [`FRONT_WINDOW`], as (T, error): positive where the run is ahead. The point-by-point form of
+/// [`Errors::max_relative_front_error`], to see where the largest error lies and whether it
+/// changes with the resolution.
+pub fn unshifted_errors_by_point(c: &Curves, reference_dir: &Path) -> Result<Vec<(f64, f64)>> {
+    let front = read_reference(&reference_dir.join(FRONT_TABLE))?;
+    Ok(relative_errors(c, &compared_points(c, &front)?))
 }
 
 /// The rise of H (a fraction of the initial height 2a) above its lowest value so far that marks
@@ -227,9 +250,7 @@ mod tests {
     /// same front stopped at T = 2 is refused, not scored over the points it reaches.
     #[test]
     fn errors_need_the_whole_window() {
-        let front =
-            read_reference(&reference().join("martin_moyce_1952_surge_front_a2.25in_n2eq2.csv"))
-                .unwrap();
+        let front = read_reference(&reference().join(FRONT_TABLE)).unwrap();
         let curves = |until: f64| {
             let pts: Vec<&(f64, f64)> = front.iter().filter(|p| p.0 <= until).collect();
             Curves {
@@ -244,5 +265,24 @@ mod tests {
         assert!(e.front_speed_relative_error.abs() < 1e-12);
         let short = errors(&curves(2.0), &reference()).unwrap_err().to_string();
         assert!(short.contains("T = 2.98"), "{short}");
+    }
+
+    /// A front 10% ahead of the experiment at each of its points has an unshifted error of
+    /// +0.1 at each point of the window, and only there (0.5 ≤ T ≤ 3: twelve points).
+    #[test]
+    fn unshifted_errors_point_by_point() {
+        let front = read_reference(&reference().join(FRONT_TABLE)).unwrap();
+        let c = Curves {
+            t_front: front.iter().map(|p| p.0).collect(),
+            z: front.iter().map(|p| 1.1 * p.1).collect(),
+            tau: vec![0.0, 1.0],
+            height: vec![1.0, 0.78],
+        };
+        let by_point = unshifted_errors_by_point(&c, &reference()).unwrap();
+        assert_eq!(by_point.len(), 12);
+        assert_eq!((by_point[0].0, by_point[11].0), (0.84, 2.98));
+        assert!(by_point.iter().all(|p| (p.1 - 0.1).abs() < 1e-12));
+        let e = errors(&c, &reference()).unwrap();
+        assert!((e.max_relative_front_error - 0.1).abs() < 1e-12);
     }
 }

@@ -14,7 +14,7 @@ use clap::Parser;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use validation::convergence::{fit_order, Level};
-use validation::dam_break::{errors, Curves, Setup, FRONT_WINDOW};
+use validation::dam_break::{errors, unshifted_errors_by_point, Curves, Setup, FRONT_WINDOW};
 use validation::plot::{lines, Curve};
 use validation::{interpolate, workspace_root, Series};
 
@@ -68,6 +68,10 @@ struct RunResult {
     z_at_t2: f64,
     /// Z(T = 2) of the front at each of `--front-depths`.
     z_at_t2_depth: Vec<f64>,
+    /// Unshifted relative error of the front at each experimental point, (T, error).
+    by_point: Vec<(f64, f64)>,
+    /// The same for the front at each of `--front-depths`.
+    by_point_depth: Vec<Vec<(f64, f64)>>,
 }
 
 fn main() -> Result<()> {
@@ -157,6 +161,12 @@ fn main() -> Result<()> {
     for (k, d) in args.front_depths.iter().enumerate() {
         report_order(&format!("front Z at depth {d} a"), &results, &|r| {
             r.z_at_t2_depth[k]
+        });
+    }
+    report_by_point("front Z (last node)", &results, &|r| &r.by_point);
+    for (k, d) in args.front_depths.iter().enumerate() {
+        report_by_point(&format!("front Z at depth {d} a"), &results, &|r| {
+            &r.by_point_depth[k]
         });
     }
     Ok(())
@@ -267,15 +277,16 @@ fn evaluate(
     let series = Series::read(&dir.join("series.csv"))?;
     let curves = Curves::from_series(&series, Setup { a, g: 9.81 })?;
     let errors = errors(&curves, &root.join("validation/reference"))?;
+    let reference = root.join("validation/reference");
     let z_at_t2 = interpolate(&curves.t_front, &curves.z, 2.0).unwrap_or(f64::NAN);
-    let z_at_t2_depth = depths
-        .iter()
-        .map(|&d| {
-            let c =
-                Curves::from_series_with_front(&series, Setup { a, g: 9.81 }, &depth_column(d))?;
-            Ok(interpolate(&c.t_front, &c.z, 2.0).unwrap_or(f64::NAN))
-        })
-        .collect::<Result<Vec<f64>>>()?;
+    let by_point = unshifted_errors_by_point(&curves, &reference)?;
+    let mut z_at_t2_depth = Vec::new();
+    let mut by_point_depth = Vec::new();
+    for &d in depths {
+        let c = Curves::from_series_with_front(&series, Setup { a, g: 9.81 }, &depth_column(d))?;
+        z_at_t2_depth.push(interpolate(&c.t_front, &c.z, 2.0).unwrap_or(f64::NAN));
+        by_point_depth.push(unshifted_errors_by_point(&c, &reference)?);
+    }
     Ok(RunResult {
         n,
         cfl,
@@ -283,6 +294,8 @@ fn evaluate(
         errors,
         z_at_t2,
         z_at_t2_depth,
+        by_point,
+        by_point_depth,
     })
 }
 
@@ -456,12 +469,7 @@ fn report_order(label: &str, results: &[RunResult], z_of: &dyn Fn(&RunResult) ->
         let mut unweighed = Vec::new();
         for &n in &ns {
             let z: Vec<f64> = results.iter().filter(|r| r.n == n).map(z_of).collect();
-            let m = z.iter().sum::<f64>() / z.len() as f64;
-            let sd = if z.len() > 1 {
-                (z.iter().map(|z| (z - m).powi(2)).sum::<f64>() / (z.len() - 1) as f64).sqrt()
-            } else {
-                f64::NAN
-            };
+            let (m, sd) = mean_sd(&z);
             means.push((n, m));
             shown.push(format!("a/{n} {m:.3} ± {sd:.3} ({} runs)", z.len()));
             // Runs that are all alike (at a/10 the step is `dt_max` at every factor) have no
@@ -482,5 +490,55 @@ fn report_order(label: &str, results: &[RunResult], z_of: &dyn Fn(&RunResult) ->
         );
         order(&means);
         report_fit(&levels, &unweighed);
+    }
+}
+
+/// Mean and sample standard deviation (NaN for fewer than two values).
+fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    let sd = if v.len() > 1 {
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+    } else {
+        f64::NAN
+    };
+    (m, sd)
+}
+
+/// The unshifted front error at each experimental point, mean ± standard deviation over the
+/// time-step factors at each resolution, and the range over the runs of each one's largest
+/// error: whether the largest error (check 2's "within 15%") lies where the discretization
+/// decides it, in which case it shrinks as h is halved, or not.
+fn report_by_point(
+    label: &str,
+    results: &[RunResult],
+    by_point: &dyn Fn(&RunResult) -> &Vec<(f64, f64)>,
+) {
+    let mut ns: Vec<f64> = results.iter().map(|r| r.n).collect();
+    ns.sort_by(f64::total_cmp);
+    ns.dedup();
+    println!("{label}, unshifted error (Z − Z_exp) / Z_exp at each point of Martin & Moyce:");
+    for &n in &ns {
+        let runs: Vec<&Vec<(f64, f64)>> =
+            results.iter().filter(|r| r.n == n).map(by_point).collect();
+        let points: Vec<String> = (0..runs[0].len())
+            .map(|k| {
+                let e: Vec<f64> = runs.iter().map(|r| 100.0 * r[k].1).collect();
+                let (m, sd) = mean_sd(&e);
+                format!("T = {:.2} {m:+.1} ± {sd:.1}%", runs[0][k].0)
+            })
+            .collect();
+        let mut largest: Vec<f64> = runs
+            .iter()
+            .map(|r| r.iter().map(|p| 100.0 * p.1.abs()).fold(0.0, f64::max))
+            .collect();
+        largest.sort_by(f64::total_cmp);
+        println!(
+            "  a/{n} ({} runs): {}; largest per run {:.1}–{:.1}% (median {:.1}%)",
+            runs.len(),
+            points.join(", "),
+            largest[0],
+            largest[largest.len() - 1],
+            (largest[(largest.len() - 1) / 2] + largest[largest.len() / 2]) / 2.0,
+        );
     }
 }
