@@ -16,7 +16,7 @@ use std::process::Command;
 use validation::convergence::{fit_order, Level};
 use validation::dam_break::{errors, unshifted_errors_by_point, Curves, Setup, FRONT_WINDOW};
 use validation::plot::{lines, Curve};
-use validation::{interpolate, workspace_root, Series};
+use validation::{interpolate, median, workspace_root, Series};
 
 #[derive(Parser)]
 struct Args {
@@ -527,18 +527,17 @@ fn report_by_point(
                 format!("T = {:.2} {m:+.1} ± {sd:.1}%", runs[0][k].0)
             })
             .collect();
-        let mut largest: Vec<f64> = runs
+        let largest: Vec<f64> = runs
             .iter()
             .map(|r| r.iter().map(|p| 100.0 * p.1.abs()).fold(0.0, f64::max))
             .collect();
-        largest.sort_by(f64::total_cmp);
         println!(
             "  a/{n} ({} runs): {}; largest per run {:.1}–{:.1}% (median {:.1}%)",
             runs.len(),
             points.join(", "),
-            largest[0],
-            largest[largest.len() - 1],
-            (largest[(largest.len() - 1) / 2] + largest[largest.len() / 2]) / 2.0,
+            largest.iter().copied().fold(f64::INFINITY, f64::min),
+            largest.iter().copied().fold(0.0, f64::max),
+            median(largest),
         );
     }
 }
