@@ -184,8 +184,8 @@ pub fn errors(c: &Curves, reference_dir: &Path) -> Result<Errors> {
 /// The surge-front table (Table 2) in the reference folder.
 const FRONT_TABLE: &str = "martin_moyce_1952_surge_front_a2.25in_n2eq2.csv";
 
-/// The experimental points of `front` in [`FRONT_WINDOW`], once the run is known to reach the
-/// last of them.
+/// The experimental points of `front` in [`FRONT_WINDOW`], once the run is known to cover them
+/// all (it starts at or before the first and reaches the last).
 fn compared_points(c: &Curves, front: &[(f64, f64)]) -> Result<Vec<(f64, f64)>> {
     let window: Vec<(f64, f64)> = front
         .iter()
@@ -202,21 +202,31 @@ fn compared_points(c: &Curves, front: &[(f64, f64)]) -> Result<Vec<(f64, f64)>> 
             FRONT_WINDOW.1
         );
     }
+    let first = window.first().map_or(FRONT_WINDOW.0, |p| p.0);
+    let start = c.t_front.first().copied().unwrap_or(f64::INFINITY);
+    if start > first {
+        bail!(
+            "the run's front starts at T = {start:.3}, after Martin & Moyce's point at T = {first}"
+        );
+    }
     Ok(window)
 }
 
-/// (T, (Z − Z_exp) / Z_exp) at each of the experimental points `window`, no shift.
+/// (T, (Z − Z_exp) / Z_exp) at each of the points `window` of [`compared_points`], no shift.
 fn relative_errors(c: &Curves, window: &[(f64, f64)]) -> Vec<(f64, f64)> {
     window
         .iter()
-        .filter_map(|&(t, z)| interpolate(&c.t_front, &c.z, t).map(|zs| (t, (zs - z) / z)))
+        .map(|&(t, z)| {
+            let zs = interpolate(&c.t_front, &c.z, t).expect("compared_points: the run covers t");
+            (t, (zs - z) / z)
+        })
         .collect()
 }
 
-/// The unshifted relative front error (Z − Z_exp) / Z_exp at each experimental point of
-/// [`FRONT_WINDOW`], as (T, error): positive where the run is ahead. The point-by-point form of
-/// [`Errors::max_relative_front_error`], to see where the largest error lies and whether it
-/// changes with the resolution.
+/// The unshifted relative front error (Z − Z_exp) / Z_exp at each experimental point in
+/// [`FRONT_WINDOW`] (twelve of the table's sixteen), as (T, error): positive where the run is
+/// ahead. [`Errors::max_relative_front_error`] and [`Errors::mean_relative_front_error`] are its
+/// largest magnitude and its mean.
 pub fn unshifted_errors_by_point(c: &Curves, reference_dir: &Path) -> Result<Vec<(f64, f64)>> {
     let front = read_reference(&reference_dir.join(FRONT_TABLE))?;
     Ok(relative_errors(c, &compared_points(c, &front)?))
@@ -267,22 +277,39 @@ mod tests {
         assert!(short.contains("T = 2.98"), "{short}");
     }
 
-    /// A front 10% ahead of the experiment at each of its points has an unshifted error of
-    /// +0.1 at each point of the window, and only there (0.5 ≤ T ≤ 3: twelve points).
+    /// A front 10% ahead of the experiment before T = 2 and 20% behind it from T = 2 on has
+    /// those errors at the twelve points of the window (0.5 ≤ T ≤ 3), whose largest magnitude
+    /// and mean are the run's `max_relative_front_error` and `mean_relative_front_error`; a
+    /// front that starts after the window's first point is refused.
     #[test]
     fn unshifted_errors_point_by_point() {
         let front = read_reference(&reference().join(FRONT_TABLE)).unwrap();
+        let factor = |t: f64| if t < 2.0 { 1.1 } else { 0.8 };
         let c = Curves {
             t_front: front.iter().map(|p| p.0).collect(),
-            z: front.iter().map(|p| 1.1 * p.1).collect(),
+            z: front.iter().map(|p| factor(p.0) * p.1).collect(),
             tau: vec![0.0, 1.0],
             height: vec![1.0, 0.78],
         };
         let by_point = unshifted_errors_by_point(&c, &reference()).unwrap();
         assert_eq!(by_point.len(), 12);
         assert_eq!((by_point[0].0, by_point[11].0), (0.84, 2.98));
-        assert!(by_point.iter().all(|p| (p.1 - 0.1).abs() < 1e-12));
+        for (t, e) in &by_point {
+            assert!((e - (factor(*t) - 1.0)).abs() < 1e-12, "T = {t}: {e}");
+        }
+        // Six points before T = 2 (0.84 … 1.98) at +0.1, six after at −0.2.
         let e = errors(&c, &reference()).unwrap();
-        assert!((e.max_relative_front_error - 0.1).abs() < 1e-12);
+        assert!((e.max_relative_front_error - 0.2).abs() < 1e-12);
+        assert!((e.mean_relative_front_error - (6.0 * 0.1 - 6.0 * 0.2) / 12.0).abs() < 1e-12);
+        let late = Curves {
+            t_front: c.t_front[3..].to_vec(),
+            z: c.z[3..].to_vec(),
+            ..c
+        };
+        let refused = unshifted_errors_by_point(&late, &reference()).unwrap_err();
+        assert!(
+            refused.to_string().contains("starts at T = 1.190"),
+            "{refused}"
+        );
     }
 }

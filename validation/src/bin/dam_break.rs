@@ -6,13 +6,13 @@
 //! The errors are those of the front, `front_x` (the main body's last node); when the
 //! run also has the column `front_x_deep` (a `front_x` probe with a `min_depth`, as in
 //! `cases/dam_break.toml`), its errors are reported next to them and it is plotted too. Each
-//! front's entry also lists its unshifted relative error at every experimental point
-//! (`unshifted_error_by_point`, `[T, (Z − Z_exp) / Z_exp]`), to show where the largest lies.
+//! front's entry also lists its unshifted relative error at each experimental point of the
+//! compared window, 0.5 ≤ T ≤ 3 (`unshifted_error_by_point`, `[T, (Z − Z_exp) / Z_exp]`).
 
 use anyhow::Result;
 use clap::Parser;
 use std::path::PathBuf;
-use validation::dam_break::{errors, unshifted_errors_by_point, Curves, Setup};
+use validation::dam_break::{errors, unshifted_errors_by_point, Curves, Errors, Setup};
 use validation::plot::{lines, Curve};
 use validation::{read_reference, workspace_root, Series};
 
@@ -48,7 +48,7 @@ fn main() -> Result<()> {
     } else {
         None
     };
-    let entry = |c: &Curves, e: &validation::dam_break::Errors| -> Result<serde_json::Value> {
+    let entry = |c: &Curves, e: &Errors| -> Result<serde_json::Value> {
         let mut v = serde_json::to_value(e)?;
         v["unshifted_error_by_point"] =
             serde_json::to_value(unshifted_errors_by_point(c, &reference)?)?;

@@ -68,7 +68,8 @@ struct RunResult {
     z_at_t2: f64,
     /// Z(T = 2) of the front at each of `--front-depths`.
     z_at_t2_depth: Vec<f64>,
-    /// Unshifted relative error of the front at each experimental point, (T, error).
+    /// Unshifted relative error of the front at each experimental point of the compared
+    /// window, (T, error).
     by_point: Vec<(f64, f64)>,
     /// The same for the front at each of `--front-depths`.
     by_point_depth: Vec<Vec<(f64, f64)>>,
@@ -276,8 +277,8 @@ fn evaluate(
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json"))?)?;
     let series = Series::read(&dir.join("series.csv"))?;
     let curves = Curves::from_series(&series, Setup { a, g: 9.81 })?;
-    let errors = errors(&curves, &root.join("validation/reference"))?;
     let reference = root.join("validation/reference");
+    let errors = errors(&curves, &reference)?;
     let z_at_t2 = interpolate(&curves.t_front, &curves.z, 2.0).unwrap_or(f64::NAN);
     let by_point = unshifted_errors_by_point(&curves, &reference)?;
     let mut z_at_t2_depth = Vec::new();
@@ -504,22 +505,20 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
     (m, sd)
 }
 
-/// The unshifted front error at each experimental point, mean ± standard deviation over the
-/// time-step factors at each resolution, and the range over the runs of each one's largest
-/// error: whether the largest error (check 2's "within 15%") lies where the discretization
-/// decides it, in which case it shrinks as h is halved, or not.
+/// The unshifted front error at each experimental point of the compared window, mean ±
+/// standard deviation over the runs at each resolution, and the range and median of each run's
+/// largest |error| (check 2's "within 15%").
 fn report_by_point(
     label: &str,
     results: &[RunResult],
-    by_point: &dyn Fn(&RunResult) -> &Vec<(f64, f64)>,
+    by_point: &dyn Fn(&RunResult) -> &[(f64, f64)],
 ) {
     let mut ns: Vec<f64> = results.iter().map(|r| r.n).collect();
     ns.sort_by(f64::total_cmp);
     ns.dedup();
     println!("{label}, unshifted error (Z − Z_exp) / Z_exp at each point of Martin & Moyce:");
     for &n in &ns {
-        let runs: Vec<&Vec<(f64, f64)>> =
-            results.iter().filter(|r| r.n == n).map(by_point).collect();
+        let runs: Vec<&[(f64, f64)]> = results.iter().filter(|r| r.n == n).map(by_point).collect();
         let points: Vec<String> = (0..runs[0].len())
             .map(|k| {
                 let e: Vec<f64> = runs.iter().map(|r| 100.0 * r[k].1).collect();
