@@ -1,6 +1,7 @@
 //! Work-precision benchmark of the dam break: wall time against front error and volume error over
-//! a sweep of resolutions and time-step factors, with the phase times of every run, and the
-//! observed convergence order of the front position at T = 2.
+//! a sweep of resolutions and time-step factors, with the phase times of every run, the
+//! observed convergence order of the front position at T = 2, and the unshifted front error at
+//! each point of Martin & Moyce by resolution.
 //!
 //! Usage (the coupler must be built first):
 //! `cargo build --release && cargo run --release -p validation --bin work_precision -- \
