@@ -79,7 +79,7 @@ impl Curves {
 }
 
 /// Error measures of one run.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Serialize)]
 pub struct Errors {
     /// Fitted dZ/dT of the run over 1.2 ≤ T ≤ 2.5.
     pub front_speed: f64,
@@ -97,6 +97,9 @@ pub struct Errors {
     pub max_relative_front_error: f64,
     /// Mean (Z − Z_exp) / Z_exp: positive when the run is ahead.
     pub mean_relative_front_error: f64,
+    /// (T, (Z − Z_exp) / Z_exp) at each of the same points (twelve of the table's sixteen), no
+    /// shift: the point-by-point form of the two above, to see where the largest error lies.
+    pub unshifted_error_by_point: Vec<(f64, f64)>,
     /// RMS of H − H_exp over the Table 6 points the run covers before its return wave reaches
     /// the left wall (τ = t √(g/a)).
     pub rms_height: f64,
@@ -151,7 +154,8 @@ pub fn errors(c: &Curves, reference_dir: &Path) -> Result<Errors> {
         .collect();
     let (_, speed) = linear_fit(&fit_sim);
     let (_, speed_exp) = linear_fit(&fit_exp);
-    let rel: Vec<f64> = relative_errors(c, &window).iter().map(|p| p.1).collect();
+    let by_point = relative_errors(c, &window);
+    let rel: Vec<f64> = by_point.iter().map(|p| p.1).collect();
     let return_wave_tau = return_wave(c);
     let height_rms_until = |scale: f64, until: f64| {
         let e: Vec<f64> = height
@@ -170,6 +174,7 @@ pub fn errors(c: &Curves, reference_dir: &Path) -> Result<Errors> {
         rms_shifted: best,
         max_relative_front_error: rel.iter().map(|x| x.abs()).fold(0.0, f64::max),
         mean_relative_front_error: rel.iter().sum::<f64>() / rel.len().max(1) as f64,
+        unshifted_error_by_point: by_point,
         rms_height: height_rms_until(1.0, return_wave_tau.unwrap_or(f64::INFINITY)),
         return_wave_tau,
         rms_height_all: height_rms_until(1.0, f64::INFINITY),
@@ -221,15 +226,6 @@ fn relative_errors(c: &Curves, window: &[(f64, f64)]) -> Vec<(f64, f64)> {
             (t, (zs - z) / z)
         })
         .collect()
-}
-
-/// The unshifted relative front error (Z − Z_exp) / Z_exp at each experimental point in
-/// [`FRONT_WINDOW`] (twelve of the table's sixteen), as (T, error): positive where the run is
-/// ahead. [`Errors::max_relative_front_error`] and [`Errors::mean_relative_front_error`] are its
-/// largest magnitude and its mean.
-pub fn unshifted_errors_by_point(c: &Curves, reference_dir: &Path) -> Result<Vec<(f64, f64)>> {
-    let front = read_reference(&reference_dir.join(FRONT_TABLE))?;
-    Ok(relative_errors(c, &compared_points(c, &front)?))
 }
 
 /// The rise of H (a fraction of the initial height 2a) above its lowest value so far that marks
@@ -291,14 +287,14 @@ mod tests {
             tau: vec![0.0, 1.0],
             height: vec![1.0, 0.78],
         };
-        let by_point = unshifted_errors_by_point(&c, &reference()).unwrap();
+        let e = errors(&c, &reference()).unwrap();
+        let by_point = &e.unshifted_error_by_point;
         assert_eq!(by_point.len(), 12);
         assert_eq!((by_point[0].0, by_point[11].0), (0.84, 2.98));
-        for (t, e) in &by_point {
-            assert!((e - (factor(*t) - 1.0)).abs() < 1e-12, "T = {t}: {e}");
+        for (t, err) in by_point {
+            assert!((err - (factor(*t) - 1.0)).abs() < 1e-12, "T = {t}: {err}");
         }
         // Six points before T = 2 (0.84 … 1.98) at +0.1, six after at −0.2.
-        let e = errors(&c, &reference()).unwrap();
         assert!((e.max_relative_front_error - 0.2).abs() < 1e-12);
         assert!((e.mean_relative_front_error - (6.0 * 0.1 - 6.0 * 0.2) / 12.0).abs() < 1e-12);
         let late = Curves {
@@ -306,7 +302,7 @@ mod tests {
             z: c.z[3..].to_vec(),
             ..c
         };
-        let refused = unshifted_errors_by_point(&late, &reference()).unwrap_err();
+        let refused = errors(&late, &reference()).unwrap_err();
         assert!(
             refused.to_string().contains("starts at T = 1.190"),
             "{refused}"

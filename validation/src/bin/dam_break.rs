@@ -5,14 +5,12 @@
 //!
 //! The errors are those of the front, `front_x` (the main body's last node); when the
 //! run also has the column `front_x_deep` (a `front_x` probe with a `min_depth`, as in
-//! `cases/dam_break.toml`), its errors are reported next to them and it is plotted too. Each
-//! front's entry also lists its unshifted relative error at each experimental point of the
-//! compared window, 0.5 ≤ T ≤ 3 (`unshifted_error_by_point`, `[T, (Z − Z_exp) / Z_exp]`).
+//! `cases/dam_break.toml`), its errors are reported next to them and it is plotted too.
 
 use anyhow::Result;
 use clap::Parser;
 use std::path::PathBuf;
-use validation::dam_break::{errors, unshifted_errors_by_point, Curves, Errors, Setup};
+use validation::dam_break::{errors, Curves, Setup};
 use validation::plot::{lines, Curve};
 use validation::{read_reference, workspace_root, Series};
 
@@ -48,15 +46,9 @@ fn main() -> Result<()> {
     } else {
         None
     };
-    let entry = |c: &Curves, e: &Errors| -> Result<serde_json::Value> {
-        let mut v = serde_json::to_value(e)?;
-        v["unshifted_error_by_point"] =
-            serde_json::to_value(unshifted_errors_by_point(c, &reference)?)?;
-        Ok(v)
-    };
-    let mut report = serde_json::json!({ "front_x": entry(&curves, &e)? });
-    if let Some((c, e)) = &deep {
-        report[DEEP] = entry(c, e)?;
+    let mut report = serde_json::json!({ "front_x": e });
+    if let Some((_, e)) = &deep {
+        report[DEEP] = serde_json::to_value(e)?;
     }
     std::fs::write(
         args.out.join("martin_moyce.json"),

@@ -15,7 +15,7 @@ use clap::Parser;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use validation::convergence::{fit_order, Level};
-use validation::dam_break::{errors, unshifted_errors_by_point, Curves, Setup, FRONT_WINDOW};
+use validation::dam_break::{errors, Curves, Setup, FRONT_WINDOW};
 use validation::plot::{lines, Curve};
 use validation::{interpolate, median, workspace_root, Series};
 
@@ -69,10 +69,7 @@ struct RunResult {
     z_at_t2: f64,
     /// Z(T = 2) of the front at each of `--front-depths`.
     z_at_t2_depth: Vec<f64>,
-    /// Unshifted relative error of the front at each experimental point of the compared
-    /// window, (T, error).
-    by_point: Vec<(f64, f64)>,
-    /// The same for the front at each of `--front-depths`.
+    /// `Errors::unshifted_error_by_point` of the front at each of `--front-depths`.
     by_point_depth: Vec<Vec<(f64, f64)>>,
 }
 
@@ -165,7 +162,9 @@ fn main() -> Result<()> {
             r.z_at_t2_depth[k]
         });
     }
-    report_by_point("front Z (last node)", &results, &|r| &r.by_point);
+    report_by_point("front Z (last node)", &results, &|r| {
+        &r.errors.unshifted_error_by_point
+    });
     for (k, d) in args.front_depths.iter().enumerate() {
         report_by_point(&format!("front Z at depth {d} a"), &results, &|r| {
             &r.by_point_depth[k]
@@ -279,24 +278,22 @@ fn evaluate(
     let series = Series::read(&dir.join("series.csv"))?;
     let curves = Curves::from_series(&series, Setup { a, g: 9.81 })?;
     let reference = root.join("validation/reference");
-    let errors = errors(&curves, &reference)?;
+    let front_errors = errors(&curves, &reference)?;
     let z_at_t2 = interpolate(&curves.t_front, &curves.z, 2.0).unwrap_or(f64::NAN);
-    let by_point = unshifted_errors_by_point(&curves, &reference)?;
     let mut z_at_t2_depth = Vec::new();
     let mut by_point_depth = Vec::new();
     for &d in depths {
         let c = Curves::from_series_with_front(&series, Setup { a, g: 9.81 }, &depth_column(d))?;
         z_at_t2_depth.push(interpolate(&c.t_front, &c.z, 2.0).unwrap_or(f64::NAN));
-        by_point_depth.push(unshifted_errors_by_point(&c, &reference)?);
+        by_point_depth.push(errors(&c, &reference)?.unshifted_error_by_point);
     }
     Ok(RunResult {
         n,
         cfl,
         summary,
-        errors,
+        errors: front_errors,
         z_at_t2,
         z_at_t2_depth,
-        by_point,
         by_point_depth,
     })
 }
@@ -334,9 +331,7 @@ fn plot(out: &Path, results: &[RunResult]) -> Result<()> {
     let mut cfls: Vec<f64> = results.iter().map(|r| r.cfl).collect();
     cfls.sort_by(|a, b| b.total_cmp(a));
     cfls.dedup();
-    let mut ns: Vec<f64> = results.iter().map(|r| r.n).collect();
-    ns.sort_by(f64::total_cmp);
-    ns.dedup();
+    let ns = distinct(results.iter().map(|r| r.n));
     let resolutions = ns
         .iter()
         .map(|n| format!("a/{n}"))
@@ -429,12 +424,8 @@ const P_SCAN: (f64, f64) = (0.1, 6.0);
 /// tip attaches and detaches from run to run, and the mean shows whether the resolutions differ
 /// by more than that.
 fn report_order(label: &str, results: &[RunResult], z_of: &dyn Fn(&RunResult) -> f64) {
-    let mut cfls: Vec<f64> = results.iter().map(|r| r.cfl).collect();
-    cfls.sort_by(f64::total_cmp);
-    cfls.dedup();
-    let mut ns: Vec<f64> = results.iter().map(|r| r.n).collect();
-    ns.sort_by(f64::total_cmp);
-    ns.dedup();
+    let cfls = distinct(results.iter().map(|r| r.cfl));
+    let ns = distinct(results.iter().map(|r| r.n));
     let order = |z: &[(f64, f64)]| {
         for w in z.windows(3) {
             let (d1, d2) = ((w[1].1 - w[0].1).abs(), (w[2].1 - w[1].1).abs());
@@ -495,6 +486,14 @@ fn report_order(label: &str, results: &[RunResult], z_of: &dyn Fn(&RunResult) ->
     }
 }
 
+/// The distinct values, in increasing order.
+fn distinct(values: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut v: Vec<f64> = values.collect();
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    v
+}
+
 /// Mean and sample standard deviation (NaN for fewer than two values).
 fn mean_sd(v: &[f64]) -> (f64, f64) {
     let m = v.iter().sum::<f64>() / v.len() as f64;
@@ -514,9 +513,7 @@ fn report_by_point(
     results: &[RunResult],
     by_point: &dyn Fn(&RunResult) -> &[(f64, f64)],
 ) {
-    let mut ns: Vec<f64> = results.iter().map(|r| r.n).collect();
-    ns.sort_by(f64::total_cmp);
-    ns.dedup();
+    let ns = distinct(results.iter().map(|r| r.n));
     println!("{label}, unshifted error (Z − Z_exp) / Z_exp at each point of Martin & Moyce:");
     for &n in &ns {
         let runs: Vec<&[(f64, f64)]> = results.iter().filter(|r| r.n == n).map(by_point).collect();
