@@ -127,6 +127,79 @@ impl Nodes {
         self.wall_edges.binary_search(&(a.min(b), a.max(b))).is_ok()
     }
 
+    /// After an accepted step: the velocity of the water that is now at each sliding wall node.
+    ///
+    /// A sliding node stays on its wall while the water slides past it, so the velocity it
+    /// solved for belongs to water that has moved on by s Δt along the wall, and the water now
+    /// at the node came from s Δt upstream. Its new relative velocity s is read there, linearly
+    /// between the sliding nodes along the wall (walking on past a neighbour when s Δt is
+    /// longer than the edge, and stopping at the last sliding node of the stretch: a corner,
+    /// the node where the surface meets the wall, or a dry node keeps the wall's velocity and
+    /// is not water's). Without this remap the node's inertia would be that of a point fixed in
+    /// space, ρ ∂v/∂t instead of ρ Dv/Dt: the convective part (v·∇)v would be missing, and
+    /// where the water speeds up along the wall the sliding nodes fall behind it (measured on
+    /// the dam break's draining column with a slip side wall: 40–70% of the water's speed
+    /// beside them; `validation/README.md`, "The whole run, by resolution").
+    ///
+    /// `sliding[i]` is wall node i's tangent if it slid in this step's mesh
+    /// ([`crate::fic::assembly::DofMap::sliding`]); `wall_velocity` is indexed by wall.
+    pub fn carry_sliding_velocities(
+        &mut self,
+        sliding: &[Option<Vec2>],
+        wall_velocity: &[Vec2],
+        dt: f64,
+    ) {
+        let n_wall = sliding.len();
+        if sliding.iter().all(Option::is_none) {
+            return;
+        }
+        // Each wall node's (at most two) neighbours along its wall.
+        let mut neighbours = vec![[u32::MAX; 2]; n_wall];
+        for &(a, b) in &self.wall_edges {
+            for (p, q) in [(a, b), (b, a)] {
+                let slot = &mut neighbours[p as usize];
+                let k = usize::from(slot[0] != u32::MAX);
+                slot[k.min(1)] = q;
+            }
+        }
+        let wall_of = |kind: NodeKind| match kind {
+            NodeKind::Wall(w) => w as usize,
+            NodeKind::Fluid => unreachable!("wall nodes come first"),
+        };
+        // s of every sliding node along its own tangent, from the velocities just solved.
+        let s: Vec<f64> = (0..n_wall)
+            .map(|i| {
+                sliding[i].map_or(0.0, |t| {
+                    t.dot(&(self.v[i] - wall_velocity[wall_of(self.kind[i])]))
+                })
+            })
+            .collect();
+        for i in 0..n_wall {
+            let Some(t) = sliding[i] else { continue };
+            // Upstream: against the slide.
+            let up = -t * s[i].signum();
+            let along = |j: usize| s[j] * sliding[j].map_or(0.0, |tj| tj.dot(&t));
+            let (mut cur, mut left) = (i, s[i].abs() * dt);
+            let value = loop {
+                let next = neighbours[cur].into_iter().find(|&j| {
+                    j != u32::MAX
+                        && sliding[j as usize].is_some()
+                        && (self.x[j as usize] - self.x[cur]).dot(&up) > 0.0
+                });
+                let Some(j) = next.map(|j| j as usize) else {
+                    break along(cur);
+                };
+                let d = (self.x[j] - self.x[cur]).norm();
+                if left <= d {
+                    break along(cur) + (along(j) - along(cur)) * (left / d);
+                }
+                left -= d;
+                cur = j;
+            };
+            self.v[i] = wall_velocity[wall_of(self.kind[i])] + t * value;
+        }
+    }
+
     /// Keeps the nodes whose `keep` entry is true, in order, then appends each node of `freed`
     /// (wall nodes that `keep` drops) as a fluid node where it stands, with its velocity,
     /// pressure and coupling fields. The one place where nodes are deleted; [`renumbering`]
@@ -550,6 +623,44 @@ impl PointHash {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A vertical slip wall of five nodes one unit apart, the ends not sliding, the water
+    /// falling faster higher up (v = −(1 + y)): each sliding node takes the velocity found
+    /// s Δt upstream, linearly between nodes, and stops at the end of the sliding stretch.
+    #[test]
+    fn a_sliding_node_takes_the_velocity_of_the_water_upstream() {
+        let mut n = Nodes::default();
+        for k in 0..5 {
+            let y = k as f64;
+            n.push(
+                Vec2::new(0.0, y),
+                Vec2::new(0.0, -(1.0 + y)),
+                0.0,
+                NodeKind::Wall(0),
+            );
+        }
+        n.wall_edges = vec![(0, 1), (1, 2), (2, 3), (3, 4)];
+        let up = Vec2::new(0.0, 1.0);
+        // Node 2's tangent points the other way: its s is along its own tangent.
+        let sliding = [None, Some(up), Some(-up), Some(up), None];
+        n.carry_sliding_velocities(&sliding, &[Vec2::zeros()], 0.25);
+        let vy: Vec<f64> = n.v.iter().map(|v| v.y).collect();
+        // Node 1 (s = −2) reads 0.5 up, node 2 (s = −3) 0.75 up: the profile there. Node 3
+        // (s = −4) would read 1.0 up, at node 4, which does not slide: it keeps its own.
+        let expected = [-1.0, -2.5, -3.75, -4.0, -5.0];
+        for (k, (&got, want)) in vy.iter().zip(expected).enumerate() {
+            assert!((got - want).abs() < 1e-12, "node {k}: {got} against {want}");
+        }
+        assert!(n.v.iter().all(|v| v.x == 0.0));
+        // A step that carries the water past the next node walks on along the wall.
+        let mut n2 = n.clone();
+        for (k, v) in n2.v.iter_mut().enumerate() {
+            *v = Vec2::new(0.0, -(1.0 + k as f64));
+        }
+        n2.carry_sliding_velocities(&sliding, &[Vec2::zeros()], 0.5);
+        // Node 1: 1.0 up, at node 2 (−3); node 2: 1.5 up, past node 3 to the stretch's end (−4).
+        assert!((n2.v[1].y + 3.0).abs() < 1e-12 && (n2.v[2].y + 4.0).abs() < 1e-12);
+    }
 
     #[test]
     fn slip_wall_nodes_slide_along_straight_stretches_only() {

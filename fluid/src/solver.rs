@@ -617,6 +617,7 @@ impl FluidSolver {
                     coupling.accept(it)?;
                     self.t += dt;
                     self.steps += 1;
+                    self.carry_sliding_velocities(dt);
                     self.move_walls(dt);
                     self.commit_coupling_fields(dt);
                     report.volume = self.volume();
@@ -1479,6 +1480,16 @@ impl FluidSolver {
     }
 
     /// Moves the wall segments with their prescribed velocity (the wall nodes moved in Step 4).
+    /// The sliding wall nodes take the velocity of the water that the step brought to them
+    /// ([`Nodes::carry_sliding_velocities`]).
+    fn carry_sliding_velocities(&mut self, dt: f64) {
+        let sliding: Vec<Option<Vec2>> = (0..self.nodes.slip.len())
+            .map(|i| DofMap::sliding(&self.nodes, &self.mesh, i))
+            .collect();
+        self.nodes
+            .carry_sliding_velocities(&sliding, &self.wall_velocity, dt);
+    }
+
     fn move_walls(&mut self, dt: f64) {
         for w in &mut self.walls {
             let shift = self.wall_velocity[w.wall as usize] * dt;
