@@ -138,8 +138,10 @@ impl Nodes {
     /// is not water's). Without this remap the node's inertia would be that of a point fixed in
     /// space, ρ ∂v/∂t instead of ρ Dv/Dt: the convective part (v·∇)v would be missing, and
     /// where the water speeds up along the wall the sliding nodes fall behind it (measured on
-    /// the dam break's draining column with a slip side wall: 40–70% of the water's speed
-    /// beside them; `validation/README.md`, "The whole run, by resolution").
+    /// the dam break's draining column with a slip side wall: 47–90% of the water's speed
+    /// beside them at t = 0.1–0.2 s, 99–100% with the remap; `validation/README.md`, "A slip
+    /// wall's nodes and the water passing them"). The remap comes after the step's momentum
+    /// report, so a step report books what it changes with the next remesh.
     ///
     /// `sliding[i]` is wall node i's tangent if it slid in this step's mesh
     /// ([`crate::fic::assembly::DofMap::sliding`]); `wall_velocity` is indexed by wall.
@@ -153,7 +155,9 @@ impl Nodes {
         if sliding.iter().all(Option::is_none) {
             return;
         }
-        // Each wall node's (at most two) neighbours along its wall.
+        // Each wall node's neighbours along its wall: two for a sliding node, which lies inside
+        // a straight stretch (where walls meet, a node with more does not slide, and the walk
+        // below neither starts from it nor enters it).
         let mut neighbours = vec![[u32::MAX; 2]; n_wall];
         for &(a, b) in &self.wall_edges {
             for (p, q) in [(a, b), (b, a)] {
@@ -166,20 +170,17 @@ impl Nodes {
             NodeKind::Wall(w) => w as usize,
             NodeKind::Fluid => unreachable!("wall nodes come first"),
         };
-        // s of every sliding node along its own tangent, from the velocities just solved.
-        let s: Vec<f64> = (0..n_wall)
-            .map(|i| {
-                sliding[i].map_or(0.0, |t| {
-                    t.dot(&(self.v[i] - wall_velocity[wall_of(self.kind[i])]))
-                })
-            })
-            .collect();
+        // The velocities just solved (the loop below overwrites them).
+        let solved = self.v[..n_wall].to_vec();
         for i in 0..n_wall {
             let Some(t) = sliding[i] else { continue };
+            let wall = wall_velocity[wall_of(self.kind[i])];
+            // The velocity along t relative to node i's wall, at sliding node j.
+            let along = |j: usize| t.dot(&(solved[j] - wall));
+            let s = along(i);
             // Upstream: against the slide.
-            let up = -t * s[i].signum();
-            let along = |j: usize| s[j] * sliding[j].map_or(0.0, |tj| tj.dot(&t));
-            let (mut cur, mut left) = (i, s[i].abs() * dt);
+            let up = -t * s.signum();
+            let (mut cur, mut left) = (i, s.abs() * dt);
             let value = loop {
                 let next = neighbours[cur].into_iter().find(|&j| {
                     j != u32::MAX
@@ -196,7 +197,7 @@ impl Nodes {
                 left -= d;
                 cur = j;
             };
-            self.v[i] = wall_velocity[wall_of(self.kind[i])] + t * value;
+            self.v[i] = wall + t * value;
         }
     }
 
@@ -645,8 +646,9 @@ mod tests {
         let sliding = [None, Some(up), Some(-up), Some(up), None];
         n.carry_sliding_velocities(&sliding, &[Vec2::zeros()], 0.25);
         let vy: Vec<f64> = n.v.iter().map(|v| v.y).collect();
-        // Node 1 (s = −2) reads 0.5 up, node 2 (s = −3) 0.75 up: the profile there. Node 3
-        // (s = −4) would read 1.0 up, at node 4, which does not slide: it keeps its own.
+        // Node 1 (v = −2) reads 0.5 up, node 2 (v = −3; s = +3 along its tangent) 0.75 up:
+        // the profile there. Node 3 (v = −4) would read 1.0 up, at node 4, which does not
+        // slide: it keeps its own.
         let expected = [-1.0, -2.5, -3.75, -4.0, -5.0];
         for (k, (&got, want)) in vy.iter().zip(expected).enumerate() {
             assert!((got - want).abs() < 1e-12, "node {k}: {got} against {want}");
@@ -660,6 +662,16 @@ mod tests {
         n2.carry_sliding_velocities(&sliding, &[Vec2::zeros()], 0.5);
         // Node 1: 1.0 up, at node 2 (−3); node 2: 1.5 up, past node 3 to the stretch's end (−4).
         assert!((n2.v[1].y + 3.0).abs() < 1e-12 && (n2.v[2].y + 4.0).abs() < 1e-12);
+        // A wall moving at v_w = −1 along itself: s is relative to it, and so is the distance
+        // upstream. Node 1 (s = −1) reads 0.25 up (v = −2.25), node 2 (s = −2) 0.5 up (−3.5).
+        let mut n3 = n2.clone();
+        for (k, v) in n3.v.iter_mut().enumerate() {
+            *v = Vec2::new(0.0, -(1.0 + k as f64));
+        }
+        n3.carry_sliding_velocities(&sliding, &[Vec2::new(0.0, -1.0)], 0.25);
+        assert!((n3.v[1].y + 2.25).abs() < 1e-12, "{}", n3.v[1].y);
+        assert!((n3.v[2].y + 3.5).abs() < 1e-12, "{}", n3.v[2].y);
+        assert!((n3.v[3].y + 4.0).abs() < 1e-12, "{}", n3.v[3].y);
     }
 
     #[test]

@@ -1479,7 +1479,6 @@ impl FluidSolver {
         freed
     }
 
-    /// Moves the wall segments with their prescribed velocity (the wall nodes moved in Step 4).
     /// The sliding wall nodes take the velocity of the water that the step brought to them
     /// ([`Nodes::carry_sliding_velocities`]).
     fn carry_sliding_velocities(&mut self, dt: f64) {
@@ -1490,6 +1489,7 @@ impl FluidSolver {
             .carry_sliding_velocities(&sliding, &self.wall_velocity, dt);
     }
 
+    /// Moves the wall segments with their prescribed velocity (the wall nodes moved in Step 4).
     fn move_walls(&mut self, dt: f64) {
         for w in &mut self.walls {
             let shift = self.wall_velocity[w.wall as usize] * dt;
