@@ -94,8 +94,9 @@ pub struct WallConfig {
 /// being too close to the wall) leaves the wall at the next remesh. A node under water becomes
 /// a fluid node where it stands, with the velocity it had (at rest, or its sliding velocity on
 /// a slip wall) and its pressure, so the water beside the gate keeps its volume; a dry one is
-/// removed. A gate whose nodes moved with it would carry the water beside it along (`velocity`
-/// in `cases/README.md`); a real gate drags only its thin boundary layer. A node the wall shares
+/// removed. A gate whose nodes moved with it would carry the water beside it along, no-slip, or
+/// as a slip wall from the ends of its sliding stretch (`velocity` in `cases/README.md`); a real
+/// gate drags only its thin boundary layer. A node the wall shares
 /// with another wall (the floor under the gate) stays.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -394,6 +394,15 @@ pub fn seed(cfg: &FluidConfig, walls: &[WallConfig], gravity: Vec2) -> Result<No
     }
     nodes.wall_edges.sort_unstable();
     nodes.wall_edges.dedup();
+    // A sliding node's velocity is that of the water at the wall, which starts at rest: of its
+    // wall's velocity it keeps only the part normal to the wall. (A slip wall moving along
+    // itself exerts no shear, so it does not set the water beside it moving.)
+    for i in 0..nodes.slip.len() {
+        if let Some(t) = nodes.slip[i] {
+            let v = nodes.v[i];
+            nodes.v[i] = v - t * t.dot(&v);
+        }
+    }
     let segments = wall_segments(walls);
     let (lo, hi) = bounding_box(nodes.x.iter());
     let g = gravity.norm();
