@@ -12,6 +12,9 @@ frame from t = --from on it prints:
   4-8 H out at the same height (bands of 2 H from 0.3 a up to 0.15 a below the surface, each band
   weighted by its near-wall nodes), and the spread (standard deviation) of that ratio over the
   near-wall nodes;
+- wall nodes: the vertical velocity of the left wall's nodes in the mesh from 0.2 a up to 3 H
+  below the surface (not on it) over that of the fluid nodes within 3 H of the wall and H of
+  their height (0 on a no-slip wall at rest; 1 where a slip wall's nodes move with the water);
 - divergence: the largest |r_j| / (H V) over the fluid nodes within 3 H of the wall, where
   r_j = sum over the frame's triangles of the integral of N_j div(v_h), for v_h = (0, -V) at
   every fluid node and zero at the wall nodes (no-slip, at rest), and the same with the left
@@ -75,6 +78,17 @@ def main():
                 ratios += list(vel[near & band, 1] / vel[out & band, 1].mean())
         row = f"{np.mean(ratios):.2f} ± {np.std(ratios):.2f} ({len(ratios)})" if ratios else "-"
         tris = triangles(v)
+        in_mesh = np.zeros(len(x), bool)
+        in_mesh[tris.ravel()] = True
+        surface = v["free_surface"] > 0
+        left_top = x[fluid & (x[:, 0] < 3 * h), 1].max()
+        walls = []
+        for i in np.where(~fluid & (x[:, 0] < 1e-9) & in_mesh & ~surface
+                          & (x[:, 1] > 0.2 * a) & (x[:, 1] < left_top - 3 * h))[0]:
+            beside = fluid & (x[:, 0] < 3 * h) & (np.abs(x[:, 1] - x[i, 1]) < h)
+            if beside.any():
+                walls.append(vel[i, 1] / vel[beside, 1].mean())
+        wall = f"{np.mean(walls):.2f} ± {np.std(walls):.2f} ({len(walls)})" if walls else "-"
         left = ~fluid & (x[:, 0] < 1e-9) & (x[:, 1] > 1e-9)
         layer = fluid & (x[:, 0] < 3 * h) & (x[:, 1] > 0.3 * a)
         largest = []
@@ -85,7 +99,7 @@ def main():
                 u[left, 1] = -1.0
             r = weak_divergence(x, tris, u)
             largest.append(np.abs(r[layer]).max() / h if layer.any() else float("nan"))
-        print(f"t = {t:.3f} s  sliver {sliver:+.3f} a  first row {row}  "
+        print(f"t = {t:.3f} s  sliver {sliver:+.3f} a  first row {row}  wall nodes {wall}  "
               f"divergence: at rest {largest[0]:.3f}, sliding {largest[1]:.3f}")
 
 
