@@ -556,7 +556,7 @@ fn report_resolutions(results: &[RunResult], depths: &[f64], front_rate: f64) {
         }
         println!(
             "  a/{n} ({} runs): unshifted front error {}; front speed {}; shifted RMS {} at \
-             shift {}; residual height RMS {} (before the return wave, τ < {}); conservation \
+             shift {}; residual height RMS {} ({}); conservation \
              error {} to T = {}, largest remesh {}; Newton mean {}, median {}, max {}; {} \
              µs per step per node; remesh {:.0}%, assemble {:.0}%, solve {:.0}%, output {:.0}%",
             runs.len(),
@@ -565,7 +565,7 @@ fn report_resolutions(results: &[RunResult], depths: &[f64], front_rate: f64) {
             span(&of(&|r| r.errors.rms_shifted), 3),
             span(&of(&|r| r.errors.best_shift), 3),
             span(&of(&|r| r.errors.rms_height), 3),
-            span(&of(&|r| r.errors.return_wave_tau.unwrap_or(f64::NAN)), 2),
+            return_waves(&runs),
             pct_to(
                 &of(&|r| number(
                     &r.summary["fluid_volume"]["max_conservation_error_to_reference_time"]
@@ -595,6 +595,24 @@ fn report_resolutions(results: &[RunResult], depths: &[f64], front_rate: f64) {
             100.0 * share("solve"),
             100.0 * share("output"),
         );
+    }
+}
+
+/// Over which part of the runs the residual height's RMS is taken: up to each run's return
+/// wave where it has one, or the whole run.
+fn return_waves(runs: &[&RunResult]) -> String {
+    let tau: Vec<f64> = runs
+        .iter()
+        .filter_map(|r| r.errors.return_wave_tau)
+        .collect();
+    match tau.len() {
+        0 => "no return wave within the runs".to_string(),
+        k if k == runs.len() => format!("before the return wave, τ < {}", span(&tau, 2)),
+        k => format!(
+            "before the return wave in {k} of {} runs, τ < {}; the others have none",
+            runs.len(),
+            span(&tau, 2)
+        ),
     }
 }
 
