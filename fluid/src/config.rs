@@ -294,8 +294,11 @@ pub enum InsertVelocity {
     /// (validation/README.md, "The whole run, by resolution"): the default's wall nodes start
     /// the nodes inserted beside a wall at a third or two thirds of the speed there, a drag on
     /// the first row of nodes that holds a sliver of water against the side wall (at a/40
-    /// wholly, at a/80 in part). With this option the a/40 run has no sliver, and its last
-    /// front node runs further ahead on the floor.
+    /// wholly, at a/80 in part). With this option the a/40 run has no sliver, but its last
+    /// front node runs further ahead on the floor. A node inserted beside a wall at rest at
+    /// its fluid nodes' full speed gives the element a divergence the mass balance must cancel,
+    /// and the tip then outruns the ideal fluid's front: in 3 of 47 dam-break runs the water's
+    /// kinetic energy passes what the fall can give.
     FluidNodes,
 }
 
