@@ -127,6 +127,17 @@ impl Nodes {
         self.wall_edges.binary_search(&(a.min(b), a.max(b))).is_ok()
     }
 
+    /// Per wall node: its neighbours along the walls (from `wall_edges`).
+    pub fn wall_neighbours(&self) -> Vec<Vec<u32>> {
+        let n_wall = (0..self.len()).take_while(|&i| !self.is_fluid(i)).count();
+        let mut neighbours = vec![Vec::new(); n_wall];
+        for &(a, b) in &self.wall_edges {
+            neighbours[a as usize].push(b);
+            neighbours[b as usize].push(a);
+        }
+        neighbours
+    }
+
     /// After an accepted step: the velocity of the water that is now at each sliding wall node.
     ///
     /// A sliding node stays on its wall while the water slides past it, so the velocity it
@@ -155,17 +166,10 @@ impl Nodes {
         if sliding.iter().all(Option::is_none) {
             return;
         }
-        // Each wall node's neighbours along its wall: two for a sliding node, which lies inside
-        // a straight stretch (where walls meet, a node with more does not slide, and the walk
-        // below neither starts from it nor enters it).
-        let mut neighbours = vec![[u32::MAX; 2]; n_wall];
-        for &(a, b) in &self.wall_edges {
-            for (p, q) in [(a, b), (b, a)] {
-                let slot = &mut neighbours[p as usize];
-                let k = usize::from(slot[0] != u32::MAX);
-                slot[k.min(1)] = q;
-            }
-        }
+        // A sliding node lies inside a straight stretch and has two neighbours (where walls
+        // meet, a node with more does not slide, and the walk below neither starts from it
+        // nor enters it).
+        let neighbours = self.wall_neighbours();
         let wall_of = |kind: NodeKind| match kind {
             NodeKind::Wall(w) => w as usize,
             NodeKind::Fluid => unreachable!("wall nodes come first"),
@@ -182,9 +186,8 @@ impl Nodes {
             let up = -t * s.signum();
             let (mut cur, mut left) = (i, s.abs() * dt);
             let value = loop {
-                let next = neighbours[cur].into_iter().find(|&j| {
-                    j != u32::MAX
-                        && sliding[j as usize].is_some()
+                let next = neighbours[cur].iter().copied().find(|&j| {
+                    sliding[j as usize].is_some()
                         && (self.x[j as usize] - self.x[cur]).dot(&up) > 0.0
                 });
                 let Some(j) = next.map(|j| j as usize) else {

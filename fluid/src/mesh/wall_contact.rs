@@ -71,11 +71,7 @@ impl ContactTracker {
     pub fn new(nodes: &Nodes, fixed: impl Fn(u16) -> bool, up: Vec2) -> Self {
         let n_wall = (0..nodes.len()).take_while(|&i| !nodes.is_fluid(i)).count();
         let home = nodes.x[..n_wall].to_vec();
-        let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); n_wall];
-        for &(a, b) in &nodes.wall_edges {
-            neighbours[a as usize].push(b);
-            neighbours[b as usize].push(a);
-        }
+        let neighbours = nodes.wall_neighbours();
         let slides = (0..n_wall)
             .map(|i| {
                 let crate::nodes::NodeKind::Wall(w) = nodes.kind[i] else {
