@@ -37,6 +37,23 @@ def read_vtu(path):
     return arrays
 
 
+def mesh(v, a):
+    """Points (in units of a) and triangles of a frame read by read_vtu."""
+    x = v["Points"].reshape(-1, 3)[:, :2] / a
+    offsets = v["offsets"].astype(int)
+    conn = v["connectivity"].astype(int)
+    starts = np.concatenate([[0], offsets[:-1]])
+    tris = np.array([conn[s:e] for s, e in zip(starts, offsets) if e - s == 3])
+    return x, tris
+
+
+def frame_axes(ax, xlim, ylim):
+    ax.set_xlim(*map(float, xlim.split(",")))
+    ax.set_ylim(*map(float, ylim.split(",")))
+    ax.set_aspect("equal")
+    ax.set_ylabel("y / a")
+
+
 def frames(run):
     pvd = open(f"{run}/fluid.pvd").read()
     return [(float(t), f) for t, f in re.findall(r'timestep="([^"]+)"[^>]*file="([^"]+)"', pvd)]
@@ -58,20 +75,13 @@ def main():
     for ax, t in zip(axes[:, 0], times):
         tf, file = min(available, key=lambda f: abs(f[0] - t))
         v = read_vtu(f"{args.run}/{file}")
-        x = v["Points"].reshape(-1, 3)[:, :2] / a
-        offsets = v["offsets"].astype(int)
-        conn = v["connectivity"].astype(int)
-        starts = np.concatenate([[0], offsets[:-1]])
-        tris = np.array([conn[s:e] for s, e in zip(starts, offsets) if e - s == 3])
+        x, tris = mesh(v, a)
         wall = v["wall"] >= 0
         ax.triplot(x[:, 0], x[:, 1], tris, lw=0.4, color="tab:blue")
         ax.plot(x[~wall, 0], x[~wall, 1], ".", ms=2.5, color="k")
         ax.plot(x[wall, 0], x[wall, 1], "s", ms=1.8, color="tab:red")
-        ax.set_xlim(*map(float, args.x.split(",")))
-        ax.set_ylim(*map(float, args.y.split(",")))
-        ax.set_aspect("equal")
+        frame_axes(ax, args.x, args.y)
         ax.set_title(f"t = {tf:.4f} s, T = {tf * (2 * 9.81 / a) ** 0.5:.3f}", fontsize=9)
-        ax.set_ylabel("y / a")
     axes[-1, 0].set_xlabel("x / a")
     plt.tight_layout()
     plt.savefig(args.out, dpi=110)

@@ -1,6 +1,7 @@
 //! Compares a dam-break run with Martin & Moyce (1952) and plots it.
 //!
-//! Usage: `cargo run --release -p validation --bin dam_break -- OUT_DIR [--a 0.146] [--g 9.81]`
+//! Usage: `cargo run --release -p validation --bin dam_break -- OUT_DIR [--a 0.146] [--g 9.81]
+//! [--code PFEM]`
 //! Writes `OUT_DIR/martin_moyce.json`, `OUT_DIR/front.png` and `OUT_DIR/height.png`.
 //!
 //! The errors are those of the front, `front_x` (the main body's last node); when the
@@ -27,6 +28,10 @@ struct Args {
     /// Gravity, m/s².
     #[arg(long, default_value_t = 9.81)]
     g: f64,
+    /// The code that wrote the series, for the plots' legends (a peer's run is compared the same
+    /// way: `validation/scripts/openfoam_dam_break.py`).
+    #[arg(long, default_value = "PFEM")]
+    code: String,
 }
 
 fn main() -> Result<()> {
@@ -69,10 +74,13 @@ fn main() -> Result<()> {
     };
     let sim = front_curve(&curves);
     let shifted: Vec<(f64, f64)> = sim.iter().map(|&(t, z)| (t + e.best_shift, z)).collect();
-    let shift_label = format!("PFEM shifted by {:.3} in T", e.best_shift);
+    let code = &args.code;
+    let shift_label = format!("{code} shifted by {:.3} in T", e.best_shift);
+    let front_label = format!("{code} (front_x: the main body's last point)");
+    let deep_label = format!("{code} (front_x_deep: where the body is min_depth deep)");
     let mut plotted = vec![
         Curve {
-            label: "PFEM (front_x: last node of the main body)",
+            label: &front_label,
             points: sim,
             markers: false,
         },
@@ -84,7 +92,7 @@ fn main() -> Result<()> {
     ];
     if let Some((c, _)) = &deep {
         plotted.push(Curve {
-            label: "PFEM (front_x_deep: where the body is min_depth deep)",
+            label: &deep_label,
             points: front_curve(c),
             markers: false,
         });
@@ -116,7 +124,7 @@ fn main() -> Result<()> {
         "H / 2a",
         &[
             Curve {
-                label: "PFEM",
+                label: code,
                 points: hs,
                 markers: false,
             },
