@@ -25,6 +25,8 @@ Fronts, from alpha.water (the water fraction) at each written time:
 - front_x_deep: the largest x where the water is at least a/10 deep (our front_x_deep,
   min_depth = 0.1 a): the last alpha = 0.5 crossing along the line y = a/10.
 - column_height: sum(alpha dy) over the first column of cells, dx/2 from the left wall.
+- fluid_kinetic_energy: the water's, sum(1/2 rho_water alpha |U|^2) over the cells, J per metre
+  of depth as ours; max_water_speed: the largest |U| of a cell with alpha >= 0.5.
 
 Needs the Debian package openfoam (installed here if missing, as rerun_dem_references
 installs LIGGGHTS and YADE) and numpy.
@@ -40,6 +42,8 @@ from collections import deque
 from pathlib import Path
 
 import numpy as np
+
+RHO_WATER = 1000.0
 
 HEADER = """FoamFile
 {{
@@ -146,7 +150,7 @@ value (0 -9.81 0);
                                               "simulationType laminar;\n"),
         "constant/transportProperties": foam("dictionary", "constant", "transportProperties", f"""
 phases (water air);
-water {{ transportModel Newtonian; nu 1e-06; rho 1000; }}
+water {{ transportModel Newtonian; nu 1e-06; rho {RHO_WATER!r}; }}
 air {{ transportModel Newtonian; nu 1.48e-05; rho {rho_air!r}; }}
 sigma {sigma!r};
 """),
@@ -233,6 +237,21 @@ def written_times(case):
     """(t, folder) of every time directory of `case` with an alpha.water, in order."""
     return sorted((float(d.name), d) for d in Path(case).iterdir()
                   if re.fullmatch(r"[0-9.eE+-]+", d.name) and (d / "alpha.water").exists())
+
+
+def read_velocity(path, count):
+    """The cell velocities of a U file, (count, 2)."""
+    text = path.read_text()
+    m = re.search(r"internalField\s+nonuniform\s+List<vector>\s*(\d+)\s*\(", text)
+    if m is None:
+        if re.search(r"internalField\s+uniform\s+\(", text):
+            return np.zeros((count, 2))
+        sys.exit(f"{path}: no internalField")
+    if int(m.group(1)) != count:
+        sys.exit(f"{path}: {m.group(1)} vectors, expected {count}")
+    end = text.index("\n)", m.end())
+    values = np.array(text[m.end():end].replace("(", " ").replace(")", " ").split(), dtype=float)
+    return values.reshape(count, 3)[:, :2]
 
 
 def connected(wet):
@@ -327,10 +346,16 @@ def main():
             continue
         alpha = read_alpha(d / "alpha.water", count)
         front, deep, height = fronts(alpha, args.n, args.a)
-        rows.append((t, front, deep, height))
+        u = read_velocity(d / "U", count)
+        speed2 = (u ** 2).sum(axis=1)
+        # Per metre of depth, as our 2D fluid_kinetic_energy: the water's share of each cell.
+        energy = 0.5 * RHO_WATER * (alpha * speed2).sum() * (args.a / args.n) ** 2
+        water = alpha >= 0.5
+        fastest = float(np.sqrt(speed2[water].max())) if water.any() else 0.0
+        rows.append((t, front, deep, height, energy, fastest))
     args.out.mkdir(parents=True, exist_ok=True)
     with open(args.out / "series.csv", "w") as f:
-        f.write("t,front_x,front_x_deep,column_height\n")
+        f.write("t,front_x,front_x_deep,column_height,fluid_kinetic_energy,max_water_speed\n")
         for r in rows:
             f.write(",".join(f"{v:.10e}" for v in r) + "\n")
     print(f"{len(rows)} times to t = {rows[-1][0]:.4f} s in {args.out / 'series.csv'}")
