@@ -24,7 +24,8 @@ Fronts, from alpha.water (the water fraction) at each written time:
   front a cell deep, not of our front_x's film one node thick.
 - front_x_deep: the largest x where the water is at least a/10 deep (our front_x_deep,
   min_depth = 0.1 a): the last alpha = 0.5 crossing along the line y = a/10.
-- column_height: sum(alpha dy) over the first column of cells, dx/2 from the left wall.
+- column_height: sum(alpha dy) over the first column of cells, dx/2 from the left wall;
+  column_height_005a: the same 0.05 a from the wall, interpolated between the columns.
 - fluid_kinetic_energy: the water's, sum(1/2 rho_water alpha |U|^2) over the cells, J per metre
   of depth as ours; max_water_speed: the largest |U| of a cell with alpha >= 0.5.
 
@@ -305,7 +306,8 @@ def fronts(alpha, n, a):
     j = int(np.floor(y))
     line = f[j] + (f[j + 1] - f[j]) * (y - j)
     deep = last_crossing(line, x, 0.5)
-    return front, deep, f[:, 0].sum() * d
+    heights = f.sum(axis=0) * d
+    return front, deep, heights[0], float(np.interp(0.05 * a, x, heights))
 
 
 def main():
@@ -345,17 +347,18 @@ def main():
         if t == 0.0:
             continue
         alpha = read_alpha(d / "alpha.water", count)
-        front, deep, height = fronts(alpha, args.n, args.a)
+        front, deep, height, height_out = fronts(alpha, args.n, args.a)
         u = read_velocity(d / "U", count)
         speed2 = (u ** 2).sum(axis=1)
         # Per metre of depth, as our 2D fluid_kinetic_energy: the water's share of each cell.
         energy = 0.5 * RHO_WATER * (alpha * speed2).sum() * (args.a / args.n) ** 2
         water = alpha >= 0.5
         fastest = float(np.sqrt(speed2[water].max())) if water.any() else 0.0
-        rows.append((t, front, deep, height, energy, fastest))
+        rows.append((t, front, deep, height, height_out, energy, fastest))
     args.out.mkdir(parents=True, exist_ok=True)
     with open(args.out / "series.csv", "w") as f:
-        f.write("t,front_x,front_x_deep,column_height,fluid_kinetic_energy,max_water_speed\n")
+        f.write("t,front_x,front_x_deep,column_height,column_height_005a,fluid_kinetic_energy,"
+                "max_water_speed\n")
         for r in rows:
             f.write(",".join(f"{v:.10e}" for v in r) + "\n")
     print(f"{len(rows)} times to t = {rows[-1][0]:.4f} s in {args.out / 'series.csv'}")
