@@ -1,6 +1,7 @@
 //! Where the dam break's mechanical energy goes: the remeshes against the solves.
 //!
-//! Usage: `cargo run --release -p validation --bin energy_budget -- [--n 40] [--t-end 0.24]`
+//! Usage: `cargo run --release -p validation --bin energy_budget -- [--n 40] [--t-end 0.24]
+//! [--remesh "insert_radius = 1.1"]`
 //!
 //! Runs `cases/dam_break.toml`'s dam break (column a × 2a, a = 0.146 m, tank 4a × 3a, water,
 //! the default solver and remesh settings) at spacing a/n and prints, every 0.02 s, the water's
@@ -28,6 +29,10 @@ struct Args {
     /// End time, s.
     #[arg(long, default_value_t = 0.24)]
     t_end: f64,
+    /// Extra lines of the fluid's `[remesh]` table, e.g. "insert_radius = 1.1" (the scene
+    /// field `fluid.remesh`, `cases/README.md`).
+    #[arg(long, default_value = "")]
+    remesh: String,
 }
 
 /// Where a remesh's change of energy is counted.
@@ -48,10 +53,12 @@ fn main() -> Result<()> {
     let cfg: FluidConfig = toml::from_str(&format!(
         "density = 1000.0\nviscosity = 1e-3\nbulk_modulus = 2.2e9\nspacing = {}\n\
          regions = [{{ rectangle = {{ min = [0.0, 0.0], max = [{A}, {}] }} }}]\n\
-         [solver]\ndt_max = 0.002\n",
+         [solver]\ndt_max = 0.002\n[remesh]\n{}\n",
         A / args.n,
-        2.0 * A
-    ))?;
+        2.0 * A,
+        args.remesh
+    ))
+    .context("the --remesh lines")?;
     let walls = vec![WallConfig {
         polyline: vec![
             [0.0, 3.0 * A],
