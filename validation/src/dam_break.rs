@@ -17,9 +17,42 @@
 //! all covered points is reported too.
 
 use crate::{interpolate, linear_fit, read_reference, Series};
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
+use fluid::config::{FluidConfig, WallConfig};
 use serde::Serialize;
 use std::path::Path;
+
+/// The column width of `cases/dam_break.toml`, m.
+pub const A: f64 = 0.146;
+
+/// `cases/dam_break.toml`'s fluid and walls at spacing a/n, for runs that drive the solver
+/// directly: a water column a × 2a in a tank 4a × 3a, `dt_max` 2 ms, the default solver, and
+/// the default remesh settings with `remesh` (lines of the fluid's `[remesh]` table) on top.
+pub fn fluid_scene(n: f64, remesh: &str) -> Result<(FluidConfig, Vec<WallConfig>)> {
+    let mut text = format!(
+        "density = 1000.0\nviscosity = 1e-3\nbulk_modulus = 2.2e9\nspacing = {}\n\
+         regions = [{{ rectangle = {{ min = [0.0, 0.0], max = [{A}, {}] }} }}]\n\
+         [solver]\ndt_max = 0.002\n",
+        A / n,
+        2.0 * A
+    );
+    if !remesh.is_empty() {
+        text += &format!("[remesh]\n{remesh}\n");
+    }
+    let cfg = toml::from_str(&text).with_context(|| format!("the remesh lines {remesh:?}"))?;
+    let walls = vec![WallConfig {
+        polyline: vec![
+            [0.0, 3.0 * A],
+            [0.0, 0.0],
+            [4.0 * A, 0.0],
+            [4.0 * A, 3.0 * A],
+        ],
+        velocity: [0.0, 0.0],
+        condition: Default::default(),
+        opening: None,
+    }];
+    Ok((cfg, walls))
+}
 
 /// The experiment's setup constants for the scene.
 #[derive(Debug, Clone, Copy)]

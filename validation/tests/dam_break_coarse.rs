@@ -8,33 +8,16 @@
 //! largest front error of 42% and 31%, the tongue attached in one and detached in the other; at
 //! a/20 the same pair agrees within 2 points (validation/README.md).
 
-use fluid::config::{FluidConfig, WallConfig};
 use fluid::probes::FluidProbe;
 use fluid::FluidSolver;
-use validation::dam_break::{errors, Curves, Setup};
+use validation::dam_break::{errors, fluid_scene, Curves, Setup, A};
 use validation::{workspace_root, Series};
 
 #[test]
 fn coarse_dam_break_front_mass_and_iterations() {
-    let a = 0.146;
+    let a = A;
     let n = 20.0;
-    let cfg: FluidConfig = toml::from_str(&format!(
-        "density = 1000.0\nviscosity = 1e-3\nbulk_modulus = 2.2e9\nspacing = {}\nregions = [{{ rectangle = {{ min = [0.0, 0.0], max = [{a}, {}] }} }}]\n[solver]\ndt_max = 0.002\n",
-        a / n,
-        2.0 * a
-    ))
-    .unwrap();
-    let walls = vec![WallConfig {
-        polyline: vec![
-            [0.0, 3.0 * a],
-            [0.0, 0.0],
-            [4.0 * a, 0.0],
-            [4.0 * a, 3.0 * a],
-        ],
-        velocity: [0.0, 0.0],
-        condition: Default::default(),
-        opening: None,
-    }];
+    let (cfg, walls) = fluid_scene(n, "").unwrap();
     let mut s = FluidSolver::new(cfg, &walls, [0.0, -9.81]).unwrap();
     let front = FluidProbe::FrontX {
         name: "front_x".into(),

@@ -16,10 +16,8 @@
 
 use anyhow::{Context, Result};
 use clap::Parser;
-use fluid::config::{FluidConfig, WallConfig};
 use fluid::FluidSolver;
-
-const A: f64 = 0.146;
+use validation::dam_break::fluid_scene;
 
 #[derive(Parser)]
 struct Args {
@@ -50,26 +48,7 @@ fn main() -> Result<()> {
         args.n >= 4.0 && args.t_end > 0.0,
         "need --n >= 4 and --t-end > 0"
     );
-    let cfg: FluidConfig = toml::from_str(&format!(
-        "density = 1000.0\nviscosity = 1e-3\nbulk_modulus = 2.2e9\nspacing = {}\n\
-         regions = [{{ rectangle = {{ min = [0.0, 0.0], max = [{A}, {}] }} }}]\n\
-         [solver]\ndt_max = 0.002\n[remesh]\n{}\n",
-        A / args.n,
-        2.0 * A,
-        args.remesh
-    ))
-    .context("the --remesh lines")?;
-    let walls = vec![WallConfig {
-        polyline: vec![
-            [0.0, 3.0 * A],
-            [0.0, 0.0],
-            [4.0 * A, 0.0],
-            [4.0 * A, 3.0 * A],
-        ],
-        velocity: [0.0, 0.0],
-        condition: Default::default(),
-        opening: None,
-    }];
+    let (cfg, walls) = fluid_scene(args.n, &args.remesh)?;
     let mut s = FluidSolver::new(cfg, &walls, [0.0, -9.81])?;
     let p0 = s.potential_energy();
     let mut last = s.kinetic_energy() + p0;
