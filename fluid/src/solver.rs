@@ -88,6 +88,7 @@ use crate::linear::{
     Factor, LdltSolver, LowerTriplets, LuSolver, MatrixBuilder, SpdSolver, Triplets,
 };
 use crate::mesh::node_management::{self, NodeChanges};
+use crate::mesh::record::{self, RemeshRecord, TriangleChanges, TriangleState};
 use crate::mesh::wall_contact::ContactTracker;
 use crate::mesh::{signed_area, Mesh, VolumeControl};
 use crate::nodes::{self, Nodes, Vec2, WallSegment};
@@ -137,6 +138,9 @@ pub struct StepReport {
     /// ([`FluidSolver::kinetic_energy`] + [`FluidSolver::potential_energy`]), J per m: what the
     /// remesh changed is this less the end of the step before.
     pub energy_after_remesh: f64,
+    /// The same with the P1 field's kinetic energy ([`FluidSolver::field_kinetic_energy`]), J
+    /// per m.
+    pub field_energy_after_remesh: f64,
 }
 
 /// The fluid's momentum, weight and the walls' force on it at the end of a step, per unit
@@ -357,6 +361,10 @@ pub struct FluidSolver {
     pub coupled_solver: LdltSolver,
     /// Coupled solver for the non-symmetric matrix with free-surface terms.
     pub coupled_lu: LuSolver,
+    /// When `Some`, each remesh records there what it changed, triangle by triangle (cleared
+    /// first; empty after a skipped remesh), for diagnostics. `None` (the default) records
+    /// nothing.
+    pub remesh_record: Option<RemeshRecord>,
     scratch: Scratch,
 }
 
@@ -452,6 +460,7 @@ impl FluidSolver {
             pressure_solver: SpdSolver::default(),
             coupled_solver: LdltSolver::default(),
             coupled_lu: LuSolver::default(),
+            remesh_record: None,
             scratch: Scratch::default(),
             cfg,
         };
@@ -552,6 +561,19 @@ impl FluidSolver {
             .sum()
     }
 
+    /// Kinetic energy of the P1 velocity field, ½ ρ ∫ |v|² dV = ½ vᵀ M0 v with the consistent
+    /// mass of Box 1, J per m. It is below [`FluidSolver::kinetic_energy`] by
+    /// ρ/8 Σ_e V_e Σ_i |v_i − v̄_e|², what lumping adds for the velocity's variation across each
+    /// element.
+    pub fn field_kinetic_energy(&self) -> f64 {
+        let rho = self.material.density;
+        self.mesh
+            .elements
+            .iter()
+            .map(|e| TriangleState::of(&self.nodes, e).kinetic_energy(rho))
+            .sum()
+    }
+
     /// Potential energy of the mesh's fluid in gravity, −ρ ∫ g·x dV, J per m (zero at the origin).
     pub fn potential_energy(&self) -> f64 {
         let x = &self.nodes.x;
@@ -586,7 +608,9 @@ impl FluidSolver {
         report.changes = self.remesh();
         report.volume_after_remesh = self.volume();
         report.momentum_after_remesh = self.fluid_momentum();
-        report.energy_after_remesh = self.kinetic_energy() + self.potential_energy();
+        let potential = self.potential_energy();
+        report.energy_after_remesh = self.kinetic_energy() + potential;
+        report.field_energy_after_remesh = self.field_kinetic_energy() + potential;
         self.times.remesh += t0.elapsed().as_secs_f64();
 
         let mut dt = self.time_step().min(dt_limit);
@@ -652,6 +676,14 @@ impl FluidSolver {
         // A wall that opens first gives up the segments its edge has passed, so that node
         // management measures distances to the wall as it now is.
         self.clip_opened_walls();
+        // For the record: the old mesh at the new positions, before any node goes.
+        let old_triangles = match &mut self.remesh_record {
+            Some(record) => {
+                *record = RemeshRecord::default();
+                record::keyed(&self.nodes, &self.mesh.elements)
+            }
+            None => Vec::new(),
+        };
         // The volume each node stands for: its nodal volume in the old mesh, or what it carries
         // as a drop.
         let mut stands_for = Vec::new();
@@ -729,6 +761,27 @@ impl FluidSolver {
             )
         };
         let mut mesh = build(&self.nodes);
+        let meshed = self.remesh_record.as_mut().map(|record| {
+            // The old triangles under the kept nodes' new numbers; those of removed nodes under
+            // numbers no node has.
+            let mut gone = self.nodes.len() as u32;
+            let old: Vec<_> = old_triangles
+                .into_iter()
+                .map(|(k, s)| {
+                    let mut r = k.map(|i| renumber[i as usize]);
+                    if r.contains(&None) {
+                        gone += 1;
+                        r = [Some(gone), Some(gone), Some(gone)];
+                    }
+                    let mut r = r.map(Option::unwrap);
+                    r.sort_unstable();
+                    (r, s)
+                })
+                .collect();
+            let meshed = record::keyed(&self.nodes, &mesh.elements);
+            record.meshed = TriangleChanges::between(&old, &meshed);
+            meshed
+        });
         if node_management::insert_in_large_triangles(
             &mut self.nodes,
             &mesh,
@@ -738,6 +791,10 @@ impl FluidSolver {
         ) {
             // The counts are those of the mesh kept (the first one only placed the new nodes).
             mesh = build(&self.nodes);
+            if let (Some(record), Some(meshed)) = (self.remesh_record.as_mut(), meshed) {
+                let rebuilt = record::keyed(&self.nodes, &mesh.elements);
+                record.inserted = TriangleChanges::between(&meshed, &rebuilt);
+            }
         }
         // A node that left the mesh carries its volume as a drop; one that re-entered gave its
         // volume back (the control counted it in the mesh's target).

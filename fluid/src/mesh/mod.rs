@@ -5,6 +5,7 @@
 pub mod alpha_shape;
 pub mod delaunay;
 pub mod node_management;
+pub mod record;
 pub mod volume_control;
 pub mod wall_contact;
 

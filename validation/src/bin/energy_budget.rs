@@ -1,4 +1,5 @@
-//! Where the dam break's mechanical energy goes: the remeshes against the solves.
+//! Where the dam break's mechanical energy goes: the remeshes against the solves, and within the
+//! remeshes, which stage and where.
 //!
 //! Usage: `cargo run --release -p validation --bin energy_budget -- [--n 40] [--t-end 0.24]
 //! [--remesh "insert_radius = 1.1"]`
@@ -6,18 +7,28 @@
 //! Runs `cases/dam_break.toml`'s dam break (column a × 2a, a = 0.146 m, tank 4a × 3a, water,
 //! the default solver and remesh settings) at spacing a/n and prints, every 0.02 s, the water's
 //! kinetic energy, its potential energy against the start, and the change of the two together
-//! summed over the run, split by where it happened:
-//! - in the remeshes of the steps that inserted nodes (and of those that only removed nodes, and
-//!   of those where only the volume control acted, and of the rest);
-//! - in the solves (the Newton loop and the position update, Steps 1–8).
+//! summed over the run, split into the remeshes and the solves (the Newton loop and the position
+//! update, Steps 1–8). The kinetic energy is counted twice: with lumped nodal masses (the series'
+//! `fluid_kinetic_energy`) and as the P1 field's, ½ ρ ∫ |v|² dV.
+//!
+//! The remeshes' change of the field's energy is then split, from the triangles each remesh took
+//! out and put in ([`fluid::mesh::record`]):
+//! - by stage: the mesh of the moved and kept nodes (node removal, Delaunay, alpha shape, volume
+//!   control), the insertion of nodes in large triangles, and what the remesh does after (a wall
+//!   node that stops sliding takes the wall's velocity, the surface correction);
+//! - by place: how far behind the front (the largest x of a fluid node in the mesh before the
+//!   remesh) the triangle lies, and whether it is in the floor's layer (centroid below a/10),
+//!   each with the volume the remeshes moved there.
 //!
 //! The water has no source of energy, so the sum can only fall; viscosity takes little of it
 //! before the impact on the right wall (`validation/README.md`, "A peer of another family").
 
 use anyhow::{Context, Result};
 use clap::Parser;
+use fluid::mesh::record::{RemeshRecord, TriangleChanges, TriangleState};
+use fluid::nodes::Vec2;
 use fluid::FluidSolver;
-use validation::dam_break::fluid_scene;
+use validation::dam_break::{fluid_scene, A};
 
 #[derive(Parser)]
 struct Args {
@@ -33,13 +44,54 @@ struct Args {
     remesh: String,
 }
 
-/// Where a remesh's change of energy is counted.
-#[derive(Clone, Copy)]
-enum Remesh {
-    Inserted = 0,
-    OnlyRemoved = 1,
-    OnlyControl = 2,
-    Other = 3,
+/// Bands of distance behind the front, in a: a triangle whose centroid lies between two bounds.
+const BEHIND: [f64; 5] = [0.0, 0.1, 0.25, 1.0, f64::INFINITY];
+
+/// What the remeshes changed in one place: volume, field kinetic and potential energy.
+#[derive(Default, Clone, Copy)]
+struct Moved {
+    volume: f64,
+    kinetic: f64,
+    potential: f64,
+}
+
+impl Moved {
+    fn add(
+        &mut self,
+        c: &TriangleChanges,
+        rho: f64,
+        g: Vec2,
+        within: impl Fn(&TriangleState) -> bool,
+    ) {
+        let only =
+            |f: &dyn Fn(&TriangleState) -> f64| c.change(|t| if within(t) { f(t) } else { 0.0 });
+        self.volume += only(&TriangleState::area);
+        self.kinetic += only(&|t| t.kinetic_energy(rho));
+        self.potential += only(&|t| t.potential_energy(rho, g));
+    }
+
+    fn energy(&self) -> f64 {
+        self.kinetic + self.potential
+    }
+}
+
+/// The run's budget, J per m.
+#[derive(Default)]
+struct Budget {
+    /// Kinetic (lumped) plus potential energy: remeshes, solves.
+    lumped: [f64; 2],
+    /// Kinetic (field) plus potential energy: remeshes, solves.
+    field: [f64; 2],
+    /// The field's remesh change by stage: meshed, inserted.
+    stage: [Moved; 2],
+    /// The meshed and inserted stages together, by band of [`BEHIND`].
+    behind: [Moved; 4],
+    /// The same in the floor's layer (centroid below a/10) and above it.
+    floor: [Moved; 2],
+    /// Remeshes done, and those of them that inserted nodes.
+    remeshes: (usize, usize),
+    /// Nodes inserted at walls (a triangle with a wall node) and inside the water.
+    inserted: (usize, usize),
 }
 
 fn main() -> Result<()> {
@@ -50,52 +102,113 @@ fn main() -> Result<()> {
     );
     let (cfg, walls) = fluid_scene(args.n, &args.remesh)?;
     let mut s = FluidSolver::new(cfg, &walls, [0.0, -9.81])?;
+    s.remesh_record = Some(RemeshRecord::default());
+    let (rho, g) = (s.material.density, s.gravity);
     let p0 = s.potential_energy();
-    let mut last = s.kinetic_energy() + p0;
-    let mut remesh = [0.0; 4];
-    let mut solve = 0.0;
-    let mut inserted = (0, 0);
+    let mut last = (s.kinetic_energy() + p0, s.field_kinetic_energy() + p0);
+    let mut b = Budget::default();
     let mut next = 0.02;
-    println!("energies in J per metre of depth; a/{}", args.n);
+    println!(
+        "energies in J per metre of depth; a/{}; kinetic energy with lumped masses, ½ Σ m_i |v_i|², \
+         and of the P1 field, ½ ρ ∫ |v|² dV",
+        args.n
+    );
     while s.t < args.t_end - 1e-12 {
+        let front = front(&s);
         let r = s
             .step(args.t_end - s.t)
             .with_context(|| format!("step at t = {}", s.t))?;
-        let c = &r.changes;
-        let kind = if c.inserted > 0 {
-            Remesh::Inserted
-        } else if c.removed_close + c.removed_wall + c.removed_outside > 0 {
-            Remesh::OnlyRemoved
-        } else if c.control.added + c.control.removed > 0 || c.surface_correction != 0.0 {
-            Remesh::OnlyControl
-        } else {
-            Remesh::Other
-        };
-        remesh[kind as usize] += r.energy_after_remesh - last;
-        inserted.0 += c.inserted_at_walls;
-        inserted.1 += c.inserted - c.inserted_at_walls;
-        let (k, p) = (s.kinetic_energy(), s.potential_energy());
-        solve += k + p - r.energy_after_remesh;
-        last = k + p;
+        let record = s.remesh_record.as_ref().expect("set above");
+        if !r.changes.skipped {
+            b.remeshes.0 += 1;
+            b.remeshes.1 += usize::from(r.changes.inserted > 0);
+        }
+        b.inserted.0 += r.changes.inserted_at_walls;
+        b.inserted.1 += r.changes.inserted - r.changes.inserted_at_walls;
+        for (k, c) in [&record.meshed, &record.inserted].into_iter().enumerate() {
+            b.stage[k].add(c, rho, g, |_| true);
+            for (j, band) in b.behind.iter_mut().enumerate() {
+                band.add(c, rho, g, |t| {
+                    let d = (front - t.centroid().x) / A;
+                    BEHIND[j] <= d && d < BEHIND[j + 1]
+                });
+            }
+            b.floor[0].add(c, rho, g, |t| t.centroid().y < 0.1 * A);
+            b.floor[1].add(c, rho, g, |t| t.centroid().y >= 0.1 * A);
+        }
+        let p = s.potential_energy();
+        let end = (s.kinetic_energy() + p, s.field_kinetic_energy() + p);
+        b.lumped[0] += r.energy_after_remesh - last.0;
+        b.lumped[1] += end.0 - r.energy_after_remesh;
+        b.field[0] += r.field_energy_after_remesh - last.1;
+        b.field[1] += end.1 - r.field_energy_after_remesh;
+        last = end;
         if s.t >= next - 1e-9 || s.t >= args.t_end - 1e-12 {
-            println!(
-                "t {:.3} s: kinetic {:.2}, potential {:+.2}; change {:+.3}: remeshes inserting \
-                 {:+.3} ({} nodes at walls, {} inside), only removing {:+.3}, only the volume \
-                 control {:+.3}, the rest {:+.3}; solves {:+.3}",
-                s.t,
-                k,
-                p - p0,
-                remesh.iter().sum::<f64>() + solve,
-                remesh[Remesh::Inserted as usize],
-                inserted.0,
-                inserted.1,
-                remesh[Remesh::OnlyRemoved as usize],
-                remesh[Remesh::OnlyControl as usize],
-                remesh[Remesh::Other as usize],
-                solve
-            );
+            print_line(&s, &b, p - p0);
             next += 0.02;
         }
     }
+    print_places(&b);
     Ok(())
+}
+
+/// The largest x of a fluid node in the mesh, m.
+fn front(s: &FluidSolver) -> f64 {
+    s.mesh
+        .elements
+        .iter()
+        .flatten()
+        .map(|&i| i as usize)
+        .filter(|&i| s.nodes.is_fluid(i))
+        .map(|i| s.nodes.x[i].x)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+fn print_line(s: &FluidSolver, b: &Budget, potential: f64) {
+    let stages = b.stage[0].energy() + b.stage[1].energy();
+    println!(
+        "t {:.3} s: potential {potential:+.2}; remeshes {} ({} inserting {} nodes at walls, {} \
+         inside)\n  lumped kinetic {:.2}: change {:+.3}, remeshes {:+.3}, solves {:+.3}\n  field \
+         kinetic {:.2}: change {:+.3}, remeshes {:+.3} (meshing {:+.3}, inserting {:+.3}, after \
+         {:+.3}), solves {:+.3}",
+        s.t,
+        b.remeshes.0,
+        b.remeshes.1,
+        b.inserted.0,
+        b.inserted.1,
+        s.kinetic_energy(),
+        b.lumped[0] + b.lumped[1],
+        b.lumped[0],
+        b.lumped[1],
+        s.field_kinetic_energy(),
+        b.field[0] + b.field[1],
+        b.field[0],
+        b.stage[0].energy(),
+        b.stage[1].energy(),
+        b.field[0] - stages,
+        b.field[1],
+    );
+}
+
+fn print_places(b: &Budget) {
+    println!("where the remeshes (both stages) changed the field's energy and the volume:");
+    let row = |name: String, m: &Moved| {
+        println!(
+            "  {name:<28} volume {:+8.1} mm², kinetic {:+.3}, potential {:+.3}",
+            m.volume * 1e6,
+            m.kinetic,
+            m.potential
+        )
+    };
+    for (j, m) in b.behind.iter().enumerate() {
+        row(
+            format!("{}–{} a behind the front", BEHIND[j], BEHIND[j + 1]),
+            m,
+        );
+    }
+    row("floor layer (below a/10)".into(), &b.floor[0]);
+    row("above a/10".into(), &b.floor[1]);
+    for (k, name) in ["meshing stage", "inserting stage"].into_iter().enumerate() {
+        row(name.into(), &b.stage[k]);
+    }
 }
