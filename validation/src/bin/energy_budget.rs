@@ -2,7 +2,7 @@
 //! remeshes, which stage and where.
 //!
 //! Usage: `cargo run --release -p validation --bin energy_budget -- [--n 40] [--t-end 0.24]
-//! [--remesh "insert_radius = 1.1"]`
+//! [--remesh "insert_radius = 1.1"] [--slip]`
 //!
 //! Runs `cases/dam_break.toml`'s dam break (column a × 2a, a = 0.146 m, tank 4a × 3a, water,
 //! the default solver and remesh settings) at spacing a/n and prints, every 0.02 s, the water's
@@ -42,6 +42,9 @@ struct Args {
     /// field `fluid.remesh`, `cases/README.md`).
     #[arg(long, default_value = "")]
     remesh: String,
+    /// Make the tank's walls slip walls (`condition = "slip"`, no shear) instead of no-slip.
+    #[arg(long)]
+    slip: bool,
 }
 
 /// Bands of distance behind the front, in a: a triangle whose centroid lies between two bounds.
@@ -100,7 +103,12 @@ fn main() -> Result<()> {
         args.n >= 4.0 && args.t_end > 0.0,
         "need --n >= 4 and --t-end > 0"
     );
-    let (cfg, walls) = fluid_scene(args.n, &args.remesh)?;
+    let (cfg, mut walls) = fluid_scene(args.n, &args.remesh)?;
+    if args.slip {
+        for w in &mut walls {
+            w.condition = fluid::config::WallCondition::Slip;
+        }
+    }
     let mut s = FluidSolver::new(cfg, &walls, [0.0, -9.81])?;
     s.remesh_record = Some(RemeshRecord::default());
     let (rho, g) = (s.material.density, s.gravity);
