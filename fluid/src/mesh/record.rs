@@ -20,6 +20,8 @@ pub struct TriangleState {
     pub x: [Vec2; 3],
     /// Node velocities, m/s.
     pub v: [Vec2; 3],
+    /// How many of the nodes are wall nodes.
+    pub wall_nodes: u8,
 }
 
 impl TriangleState {
@@ -28,6 +30,7 @@ impl TriangleState {
         Self {
             x: e.map(|i| nodes.x[i as usize]),
             v: e.map(|i| nodes.v[i as usize]),
+            wall_nodes: e.iter().filter(|&&i| !nodes.is_fluid(i as usize)).count() as u8,
         }
     }
 
@@ -127,6 +130,7 @@ mod tests {
         TriangleState {
             x: x.map(|p| Vec2::new(p[0], p[1])),
             v: v.map(|p| Vec2::new(p[0], p[1])),
+            wall_nodes: 0,
         }
     }
 
@@ -159,11 +163,16 @@ mod tests {
             [[0.0, 0.0], [3.0, 0.5], [1.0, 2.0]].map(|p| Vec2::new(p[0], p[1])),
             [[1.0, 0.0], [-2.0, 1.0], [0.5, 3.0]].map(|p| Vec2::new(p[0], p[1])),
         );
-        let whole = TriangleState { x, v };
+        let whole = TriangleState {
+            x,
+            v,
+            wall_nodes: 0,
+        };
         let (g, vg) = (whole.centroid(), (v[0] + v[1] + v[2]) / 3.0);
         let part = |i: usize, j: usize| TriangleState {
             x: [x[i], x[j], g],
             v: [v[i], v[j], vg],
+            wall_nodes: 0,
         };
         let rho = 1000.0;
         let split: f64 = [part(0, 1), part(1, 2), part(2, 0)]

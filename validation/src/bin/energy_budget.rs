@@ -91,6 +91,9 @@ struct Budget {
     behind: [Moved; 4],
     /// The same in the floor's layer (centroid below a/10) and above it.
     floor: [Moved; 2],
+    /// The floor's layer's part in triangles with a wall node, of those the part within
+    /// `BEHIND[2]` a behind the front, and the part in triangles of fluid nodes only.
+    floor_walls: [Moved; 3],
     /// Remeshes done, and those of them that inserted nodes.
     remeshes: (usize, usize),
     /// Nodes inserted at walls (a triangle with a wall node) and inside the water.
@@ -143,6 +146,11 @@ fn main() -> Result<()> {
             }
             b.floor[0].add(c, rho, g, |t| t.centroid().y < 0.1 * A);
             b.floor[1].add(c, rho, g, |t| t.centroid().y >= 0.1 * A);
+            let on_floor = |t: &TriangleState| t.centroid().y < 0.1 * A;
+            let at_nose = |t: &TriangleState| front - t.centroid().x < BEHIND[2] * A;
+            b.floor_walls[0].add(c, rho, g, |t| on_floor(t) && t.wall_nodes > 0);
+            b.floor_walls[1].add(c, rho, g, |t| on_floor(t) && t.wall_nodes > 0 && at_nose(t));
+            b.floor_walls[2].add(c, rho, g, |t| on_floor(t) && t.wall_nodes == 0);
         }
         let p = s.potential_energy();
         let end = (s.kinetic_energy() + p, s.field_kinetic_energy() + p);
@@ -202,7 +210,7 @@ fn print_places(b: &Budget) {
     println!("where the remeshes (both stages) changed the field's energy and the volume:");
     let row = |name: String, m: &Moved| {
         println!(
-            "  {name:<28} volume {:+8.1} mm², kinetic {:+.3}, potential {:+.3}",
+            "  {name:<34} volume {:+8.1} mm², kinetic {:+.3}, potential {:+.3}",
             m.volume * 1e6,
             m.kinetic,
             m.potential
@@ -215,6 +223,12 @@ fn print_places(b: &Budget) {
         );
     }
     row("floor layer (below a/10)".into(), &b.floor[0]);
+    row("  of it with a wall node".into(), &b.floor_walls[0]);
+    row(
+        format!("      within {} a of the front", BEHIND[2]),
+        &b.floor_walls[1],
+    );
+    row("  of it of fluid nodes only".into(), &b.floor_walls[2]);
     row("above a/10".into(), &b.floor[1]);
     for (k, name) in ["meshing stage", "inserting stage"].into_iter().enumerate() {
         row(name.into(), &b.stage[k]);
