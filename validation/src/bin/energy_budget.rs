@@ -42,6 +42,10 @@ struct Args {
     /// field `fluid.remesh`, `cases/README.md`).
     #[arg(long, default_value = "")]
     remesh: String,
+    /// Distances from the back wall, in a, beyond which to print the volume the remeshes added
+    /// (`surge_volume.py` measures what the surge holds there, against interFoam's).
+    #[arg(long, value_delimiter = ',', default_value = "1,1.5,2")]
+    beyond: Vec<f64>,
     /// Make the tank's walls slip walls (`condition = "slip"`, no shear) instead of no-slip.
     #[arg(long)]
     slip: bool,
@@ -94,6 +98,8 @@ struct Budget {
     /// The floor's layer's part in triangles with a wall node, of those the part within
     /// `BEHIND[2]` a behind the front, and the part in triangles of fluid nodes only.
     floor_walls: [Moved; 3],
+    /// The volume the remeshes added beyond each of `Args::beyond`, m².
+    beyond: Vec<f64>,
     /// Remeshes done, and those of them that inserted nodes.
     remeshes: (usize, usize),
     /// Nodes inserted at walls (a triangle with a wall node) and inside the water.
@@ -117,7 +123,10 @@ fn main() -> Result<()> {
     let (rho, g) = (s.material.density, s.gravity);
     let p0 = s.potential_energy();
     let mut last = (s.kinetic_energy() + p0, s.field_kinetic_energy() + p0);
-    let mut b = Budget::default();
+    let mut b = Budget {
+        beyond: vec![0.0; args.beyond.len()],
+        ..Default::default()
+    };
     let mut next = 0.02;
     println!(
         "energies in J per metre of depth; a/{}; kinetic energy with lumped masses, ½ Σ m_i |v_i|², \
@@ -144,6 +153,9 @@ fn main() -> Result<()> {
                     BEHIND[j] <= d && d < BEHIND[j + 1]
                 });
             }
+            for (x, added) in args.beyond.iter().zip(&mut b.beyond) {
+                *added += c.change(|t| clipped_area(t, x * A));
+            }
             b.floor[0].add(c, rho, g, |t| t.centroid().y < 0.1 * A);
             b.floor[1].add(c, rho, g, |t| t.centroid().y >= 0.1 * A);
             let on_floor = |t: &TriangleState| t.centroid().y < 0.1 * A;
@@ -165,7 +177,32 @@ fn main() -> Result<()> {
         }
     }
     print_places(&b);
+    for (x, added) in args.beyond.iter().zip(&b.beyond) {
+        println!(
+            "  beyond x = {x} a: the remeshes added {:+.1} mm²",
+            added * 1e6
+        );
+    }
     Ok(())
+}
+
+/// The area of triangle `t` with x > `xc`, m².
+fn clipped_area(t: &TriangleState, xc: f64) -> f64 {
+    let mut poly: Vec<Vec2> = Vec::with_capacity(4);
+    for k in 0..3 {
+        let (p, q) = (t.x[k], t.x[(k + 1) % 3]);
+        if p.x >= xc {
+            poly.push(p);
+        }
+        if (p.x - xc) * (q.x - xc) < 0.0 {
+            poly.push(p + (q - p) * ((xc - p.x) / (q.x - p.x)));
+        }
+    }
+    let n = poly.len();
+    (0..n)
+        .map(|k| 0.5 * poly[k].perp(&poly[(k + 1) % n]))
+        .sum::<f64>()
+        .abs()
 }
 
 /// The largest x of a fluid node in the mesh, m.
