@@ -7,9 +7,12 @@
 //! first mesh that is not in the second is `removed`, with its state in the first; one of the
 //! second that is not in the first is `added`. Every other triangle is in both with the same
 //! nodes at the same places, so the change of any sum over triangles (volume, energy) is what
-//! the `added` bring less what the `removed` took. That holds while no node moves inside the
-//! remesh: `remesh.wall_contact_tracking` slides wall nodes, and a triangle it reshapes without
-//! changing its nodes is in neither list.
+//! the `added` bring less what the `removed` took. That holds while no node moves or changes
+//! velocity inside the remesh outside the two stages recorded. Three steps of the remesh do, and
+//! the record leaves them out: `remesh.wall_contact_tracking` slides wall nodes before the mesh is
+//! built (a triangle it reshapes without changing its nodes is in neither list); after it, a
+//! sliding wall node that stops sliding takes the wall's velocity, and the surface correction
+//! moves surface nodes.
 
 use crate::nodes::{Nodes, Vec2};
 
@@ -110,7 +113,8 @@ pub fn keyed(nodes: &Nodes, elements: &[[u32; 3]]) -> Vec<([u32; 3], TriangleSta
         .collect()
 }
 
-/// What the last remesh changed, in its two stages. Empty after a skipped remesh.
+/// What the last remesh changed in its two stages (not what it does before and after them, see
+/// the module documentation). Empty after a skipped remesh.
 #[derive(Debug, Clone, Default)]
 pub struct RemeshRecord {
     /// From the old mesh at the new positions to the mesh of the kept nodes: the removal of

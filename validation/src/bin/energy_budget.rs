@@ -2,7 +2,7 @@
 //! remeshes, which stage and where.
 //!
 //! Usage: `cargo run --release -p validation --bin energy_budget -- [--n 40] [--t-end 0.24]
-//! [--remesh "insert_radius = 1.1"] [--slip]`
+//! [--remesh "insert_radius = 1.1"] [--slip] [--beyond 1,1.5,2]`
 //!
 //! Runs `cases/dam_break.toml`'s dam break (column a × 2a, a = 0.146 m, tank 4a × 3a, water,
 //! the default solver and remesh settings) at spacing a/n and prints, every 0.02 s, the water's
@@ -14,11 +14,14 @@
 //! The remeshes' change of the field's energy is then split, from the triangles each remesh took
 //! out and put in ([`fluid::mesh::record`]):
 //! - by stage: the mesh of the moved and kept nodes (node removal, Delaunay, alpha shape, volume
-//!   control), the insertion of nodes in large triangles, and what the remesh does after (a wall
-//!   node that stops sliding takes the wall's velocity, the surface correction);
-//! - by place: how far behind the front (the largest x of a fluid node in the mesh before the
-//!   remesh) the triangle lies, and whether it is in the floor's layer (centroid below a/10),
-//!   each with the volume the remeshes moved there.
+//!   control), the insertion of nodes in large triangles, and the rest, which the record does not
+//!   hold: a wall node that stops sliding takes the wall's velocity and the surface correction
+//!   moves nodes, after the mesh is built, and `remesh.wall_contact_tracking` slides wall nodes
+//!   before it (off in this scene);
+//! - by place, the two stages only: how far behind the front (the largest x of a fluid node in
+//!   the mesh before the remesh) the triangle's centroid lies, or whether it lies ahead of it,
+//!   and whether it is in the floor's layer (centroid below a/10), each with the volume the
+//!   remeshes moved there; and the volume they added beyond each x of `--beyond`.
 //!
 //! The water has no source of energy, so the sum can only fall; viscosity takes little of it
 //! before the impact on the right wall (`validation/README.md`, "A peer of another family").
@@ -51,8 +54,13 @@ struct Args {
     slip: bool,
 }
 
-/// Bands of distance behind the front, in a: a triangle whose centroid lies between two bounds.
-const BEHIND: [f64; 5] = [0.0, 0.1, 0.25, 1.0, f64::INFINITY];
+/// Bands of distance behind the front, in a: a triangle whose centroid lies between two bounds
+/// (below 0: ahead of the front's last fluid node, as a floor triangle under the nose may be).
+const BEHIND: [f64; 6] = [f64::NEG_INFINITY, 0.0, 0.1, 0.25, 1.0, f64::INFINITY];
+
+/// The nose: triangles whose centroid lies less than this far behind the front, in a, or ahead
+/// of it.
+const NOSE: f64 = 0.25;
 
 /// What the remeshes changed in one place: volume, field kinetic and potential energy.
 #[derive(Default, Clone, Copy)]
@@ -92,11 +100,11 @@ struct Budget {
     /// The field's remesh change by stage: meshed, inserted.
     stage: [Moved; 2],
     /// The meshed and inserted stages together, by band of [`BEHIND`].
-    behind: [Moved; 4],
+    behind: [Moved; 5],
     /// The same in the floor's layer (centroid below a/10) and above it.
     floor: [Moved; 2],
-    /// The floor's layer's part in triangles with a wall node, of those the part within
-    /// `BEHIND[2]` a behind the front, and the part in triangles of fluid nodes only.
+    /// The floor's layer's part in triangles with a wall node, of those the part at the
+    /// [`NOSE`], and the part in triangles of fluid nodes only.
     floor_walls: [Moved; 3],
     /// The volume the remeshes added beyond each of `Args::beyond`, m².
     beyond: Vec<f64>,
@@ -159,7 +167,7 @@ fn main() -> Result<()> {
             b.floor[0].add(c, rho, g, |t| t.centroid().y < 0.1 * A);
             b.floor[1].add(c, rho, g, |t| t.centroid().y >= 0.1 * A);
             let on_floor = |t: &TriangleState| t.centroid().y < 0.1 * A;
-            let at_nose = |t: &TriangleState| front - t.centroid().x < BEHIND[2] * A;
+            let at_nose = |t: &TriangleState| front - t.centroid().x < NOSE * A;
             b.floor_walls[0].add(c, rho, g, |t| on_floor(t) && t.wall_nodes > 0);
             b.floor_walls[1].add(c, rho, g, |t| on_floor(t) && t.wall_nodes > 0 && at_nose(t));
             b.floor_walls[2].add(c, rho, g, |t| on_floor(t) && t.wall_nodes == 0);
@@ -255,14 +263,18 @@ fn print_places(b: &Budget) {
     };
     for (j, m) in b.behind.iter().enumerate() {
         row(
-            format!("{}–{} a behind the front", BEHIND[j], BEHIND[j + 1]),
+            if j == 0 {
+                "ahead of the front".to_string()
+            } else {
+                format!("{}–{} a behind the front", BEHIND[j], BEHIND[j + 1])
+            },
             m,
         );
     }
     row("floor layer (below a/10)".into(), &b.floor[0]);
     row("  of it with a wall node".into(), &b.floor_walls[0]);
     row(
-        format!("      within {} a of the front", BEHIND[2]),
+        format!("      at the nose (< {NOSE} a behind)"),
         &b.floor_walls[1],
     );
     row("  of it of fluid nodes only".into(), &b.floor_walls[2]);
