@@ -21,7 +21,10 @@
 //! - by place, the two stages only: how far behind the front (the largest x of a fluid node in
 //!   the mesh before the remesh) the triangle's centroid lies, or whether it lies ahead of it,
 //!   and whether it is in the floor's layer (centroid below a/10), each with the volume the
-//!   remeshes moved there; and the volume they added beyond each x of `--beyond`.
+//!   remeshes moved there; and the volume they added beyond each x of `--beyond`;
+//! - the floor's segments (between two floor nodes) that a remesh wets or dries at the nose: a
+//!   floor triangle put in whose segment was in no triangle taken out, or the other way round,
+//!   with how many, their mean area and the mean height of their third node.
 //!
 //! The water has no source of energy, so the sum can only fall; viscosity takes little of it
 //! before the impact on the right wall (`validation/README.md`, "A peer of another family").
@@ -108,6 +111,9 @@ struct Budget {
     floor_walls: [Moved; 3],
     /// The volume the remeshes added beyond each of `Args::beyond`, m².
     beyond: Vec<f64>,
+    /// Floor segments wetted and dried at the nose: count, summed area (m²) and summed height
+    /// of the third node (m).
+    wetted: [(usize, f64, f64); 2],
     /// Remeshes done, and those of them that inserted nodes.
     remeshes: (usize, usize),
     /// Nodes inserted at walls (a triangle with a wall node) and inside the water.
@@ -153,6 +159,27 @@ fn main() -> Result<()> {
         }
         b.inserted.0 += r.changes.inserted_at_walls;
         b.inserted.1 += r.changes.inserted - r.changes.inserted_at_walls;
+        for c in [&record.meshed, &record.inserted] {
+            let at_nose = |t: &TriangleState| front - t.centroid().x < NOSE * A;
+            for (k, (put, taken)) in [(&c.added, &c.removed), (&c.removed, &c.added)]
+                .into_iter()
+                .enumerate()
+            {
+                let others: Vec<(f64, f64)> = taken
+                    .iter()
+                    .filter_map(floor_segment)
+                    .map(|f| f.0)
+                    .collect();
+                for t in put.iter().filter(|t| at_nose(t)) {
+                    if let Some((segment, top)) = floor_segment(t) {
+                        if !others.contains(&segment) {
+                            let w = &mut b.wetted[k];
+                            *w = (w.0 + 1, w.1 + t.area(), w.2 + top);
+                        }
+                    }
+                }
+            }
+        }
         for (k, c) in [&record.meshed, &record.inserted].into_iter().enumerate() {
             b.stage[k].add(c, rho, g, |_| true);
             for (j, band) in b.behind.iter_mut().enumerate() {
@@ -185,6 +212,18 @@ fn main() -> Result<()> {
         }
     }
     print_places(&b);
+    let h = A / args.n;
+    for (k, name) in ["wetted", "dried"].into_iter().enumerate() {
+        let (count, area, top) = b.wetted[k];
+        let n = count.max(1) as f64;
+        println!(
+            "  floor segments {name} at the nose: {count}, {:.1} mm² in all, {:.2} h² and the \
+             third node {:.2} h high on average",
+            area * 1e6,
+            area / n / (h * h),
+            top / n / h
+        );
+    }
     for (x, added) in args.beyond.iter().zip(&b.beyond) {
         println!(
             "  beyond x = {x} a: the remeshes added {:+.1} mm²",
@@ -211,6 +250,19 @@ fn clipped_area(t: &TriangleState, xc: f64) -> f64 {
         .map(|k| 0.5 * poly[k].perp(&poly[(k + 1) % n]))
         .sum::<f64>()
         .abs()
+}
+
+/// The floor segment of a triangle with two nodes on the floor (y = 0), as the x of its ends,
+/// and the height of its third node.
+fn floor_segment(t: &TriangleState) -> Option<((f64, f64), f64)> {
+    let on_floor: Vec<f64> = t.x.iter().filter(|p| p.y == 0.0).map(|p| p.x).collect();
+    let top = t.x.iter().map(|p| p.y).fold(0.0, f64::max);
+    (on_floor.len() == 2).then(|| {
+        (
+            (on_floor[0].min(on_floor[1]), on_floor[0].max(on_floor[1])),
+            top,
+        )
+    })
 }
 
 /// The largest x of a fluid node in the mesh, m.
