@@ -249,6 +249,13 @@ pub struct RemeshParams {
     /// becomes fluid) only when the fluid node is within this distance (× h) of it; 0 wets any
     /// segment the alpha shape reaches.
     pub wetting_distance: f64,
+    /// The wetting distance applies to every fluid node of a contact triangle on dry wall, not
+    /// only to free-surface ones: a dry floor-like segment is wetted (a triangle of it and a
+    /// fluid node) only by a fluid node within `wetting_distance` of it, and a dry wall node (in
+    /// no segment wet in the previous mesh) only by a triangle with a fluid node within
+    /// `wetting_distance` of it. Off: a fluid node that the alpha triangles surround (as those
+    /// reaching to the dry floor ahead of a surge's nose do) wets at any distance.
+    pub wetting_any_node: bool,
     /// A contact triangle at a steep wall (more than 45° from horizontal) that was wet in the
     /// previous mesh stays fluid while it fails the projection test of the wall rules by less
     /// than this fraction of the edge length (see `mesh::alpha_shape`); 0 for none, at most 0.5.
@@ -311,6 +318,7 @@ impl Default for RemeshParams {
             insert_radius: 0.9,
             skip_displacement: 1e-3,
             wetting_distance: 0.5,
+            wetting_any_node: false,
             wall_contact_hysteresis: 0.25,
             wall_contact_tracking: false,
             volume_control_radius: 1.5,

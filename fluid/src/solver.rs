@@ -430,6 +430,7 @@ impl FluidSolver {
                     previously_wetted: &wetted,
                     distance: None,
                     hysteresis: cfg.remesh.wall_contact_hysteresis,
+                    any_node: false,
                 };
                 mesh = build(&nodes, Some(wetting));
             }
@@ -741,6 +742,7 @@ impl FluidSolver {
             previously_wetted: &wetted,
             distance: (params.wetting_distance > 0.0).then_some(params.wetting_distance * h),
             hysteresis: params.wall_contact_hysteresis,
+            any_node: params.wetting_any_node,
         });
         let control = (params.volume_control_radius > 0.0).then_some(VolumeControl {
             target,

@@ -20,6 +20,15 @@
 //! horizontal) that was dry in the previous mesh is therefore wetted only by a free-surface fluid
 //! node within `wetting_distance · h` of it.
 //!
+//! The test above is for free-surface nodes of the alpha triangles, and those include the
+//! triangles that reach down to the dry floor ahead of a surge's nose: the nose's lowest fluid
+//! node is then inside them, not on their free surface, and wets the segment under it at any
+//! height (measured on the dam break at a/40 and a/80: its floor triangles average 0.37–0.47 h²
+//! with the fluid node 0.74–0.94 h up). With `remesh.wetting_any_node` the distance holds for
+//! every fluid node of a triangle on dry wall, and a dry wall node (in no segment wet before) is
+//! wetted only by a triangle with a fluid node within the distance (validation/README.md, "The
+//! wetting rule's gap").
+//!
 //! Hysteresis at steep walls (`remesh.wall_contact_hysteresis`): where a free surface meets a
 //! vertical wall level with a wall node, the projection tests above are decided by a hair. The
 //! fluid node beside the top wall node projects onto the end of the wall edge below it, or the
@@ -99,17 +108,20 @@ pub fn fluid_triangles_and_pool(
         surface[s.a as usize] = true;
         surface[s.b as usize] = true;
     }
-    // Wall nodes (seeded first) with a steep segment wet in the previous mesh.
+    // Wall nodes (seeded first) with a steep segment wet in the previous mesh, and with any.
     let mut wet_steep = vec![false; nodes.len()];
+    let mut wet = vec![false; nodes.len()];
     for &(a, b) in wetting.map_or(&[][..], |w| w.previously_wetted) {
-        if is_steep(x[a as usize], x[b as usize], up) {
-            wet_steep[a as usize] = true;
-            wet_steep[b as usize] = true;
+        let (a, b) = (a as usize, b as usize);
+        (wet[a], wet[b]) = (true, true);
+        if is_steep(x[a], x[b], up) {
+            (wet_steep[a], wet_steep[b]) = (true, true);
         }
     }
     let rules = WallRules {
         surface: &surface,
         wet_steep: &wet_steep,
+        wet: &wet,
         up,
         tol: 1e-9 * max_radius,
         wetting,
@@ -171,6 +183,8 @@ struct WallRules<'a> {
     surface: &'a [bool],
     /// Per node: a wall node with a steep segment wet in the previous mesh?
     wet_steep: &'a [bool],
+    /// Per node: a wall node with a segment wet in the previous mesh?
+    wet: &'a [bool],
     /// Unit vector against gravity.
     up: Vec2,
     /// Height tolerance of the spike test, m.
@@ -194,7 +208,15 @@ fn wall_contact_is_wetted(nodes: &Nodes, rules: &WallRules, t: &[u32; 3]) -> boo
     sorted.sort_by_key(|&i| !nodes.is_fluid(i));
     let n_fluid = sorted.iter().filter(|&&i| nodes.is_fluid(i)).count();
     let (fluid, walls) = sorted.split_at(n_fluid);
-    if walls.is_empty() || fluid.iter().any(|&f| !surface[f]) {
+    if walls.is_empty() {
+        return true;
+    }
+    if let Some(d) = wetting.filter(|w| w.any_node).and_then(|w| w.distance) {
+        if !wets_dry_wall_within(nodes, rules, fluid, walls, d) {
+            return false;
+        }
+    }
+    if fluid.iter().any(|&f| !surface[f]) {
         return true;
     }
     // Does p project onto the segment a → b, extended by `margin` of its length at both ends?
@@ -223,6 +245,36 @@ fn wall_contact_is_wetted(nodes: &Nodes, rules: &WallRules, t: &[u32; 3]) -> boo
         ([f0, f1], [w]) => {
             let margin = if rules.wet_steep[*w] { hysteresis } else { 0.0 };
             projects_within(x[*w], x[*f0], x[*f1], margin)
+        }
+        _ => true,
+    }
+}
+
+/// `remesh.wetting_any_node`, for a triangle of `fluid` and `walls` nodes whatever its fluid
+/// nodes: false if it lies on dry wall that no fluid node of it is within `distance` of. Dry wall
+/// is a floor-like segment of two wall nodes that was not wet in the previous mesh, or a wall
+/// node in no such segment (a triangle with one wall node).
+fn wets_dry_wall_within(
+    nodes: &Nodes,
+    rules: &WallRules,
+    fluid: &[usize],
+    walls: &[usize],
+    distance: f64,
+) -> bool {
+    let x = &nodes.x;
+    match (fluid, walls) {
+        ([f], [w0, w1]) => {
+            let (a, b) = (x[*w0], x[*w1]);
+            let edge = ((*w0).min(*w1) as u32, (*w0).max(*w1) as u32);
+            let was_wet = rules
+                .wetting
+                .is_some_and(|w| w.previously_wetted.binary_search(&edge).is_ok());
+            is_steep(a, b, rules.up)
+                || was_wet
+                || crate::nodes::WallSegment { a, b, wall: 0 }.distance(x[*f]) <= distance
+        }
+        ([f0, f1], [w]) => {
+            rules.wet[*w] || (x[*f0] - x[*w]).norm().min((x[*f1] - x[*w]).norm()) <= distance
         }
         _ => true,
     }
@@ -287,10 +339,21 @@ mod tests {
     /// The mesh of `n` (h = 1, α = 1.2) after one whose wetted wall segments were
     /// `previously_wetted`, with a wetting distance of 0.5 and the given hysteresis.
     fn build_after(n: &Nodes, previously_wetted: &[(u32, u32)], hysteresis: f64) -> Mesh {
+        build_wetting(n, previously_wetted, hysteresis, false)
+    }
+
+    /// The same with `remesh.wetting_any_node` as given.
+    fn build_wetting(
+        n: &Nodes,
+        previously_wetted: &[(u32, u32)],
+        hysteresis: f64,
+        any_node: bool,
+    ) -> Mesh {
         let wetting = crate::mesh::Wetting {
             previously_wetted,
             distance: Some(0.5),
             hysteresis,
+            any_node,
         };
         Mesh::build(n, 1.0, 1.2, UP, Some(wetting), None)
     }
@@ -362,6 +425,32 @@ mod tests {
                 "fluid node at height {y}"
             );
         }
+    }
+
+    #[test]
+    fn a_surrounded_node_wets_a_dry_floor_segment_at_any_height_unless_any_node() {
+        // Floor 0..4 wet but for segment (1, 2); fluid rows at y = 0.8 and 1.6. The node over
+        // (1, 2) at height 0.8 h is inside the alpha triangles, not on their free surface, so
+        // the surface rule lets it wet the segment; `wetting_any_node` holds it to 0.5 h.
+        let mut n = Nodes::default();
+        wall(
+            &mut n,
+            &[(0.0, 0.0), (1.0, 0.0), (2.0, 0.0), (3.0, 0.0), (4.0, 0.0)],
+        );
+        for x in [0.5, 1.5, 2.5, 3.5] {
+            fluid(&mut n, x, 0.8);
+        }
+        for x in [1.0, 2.0, 3.0] {
+            fluid(&mut n, x, 1.6);
+        }
+        let wet = [(0, 1), (2, 3), (3, 4)];
+        let before = build_wetting(&n, &wet, 0.0, false);
+        let after = build_wetting(&n, &wet, 0.0, true);
+        assert!(before.wetted.contains(&(1, 2)));
+        assert!(!after.wetted.contains(&(1, 2)));
+        // The segment's triangle is all the difference: 1 × 0.8 / 2.
+        let lost = before.volume(&n.x) - after.volume(&n.x);
+        assert!((lost - 0.4).abs() < 1e-12, "{lost}");
     }
 
     #[test]

@@ -56,6 +56,9 @@ pub struct Wetting<'a> {
     /// How far, as a fraction of the edge the rule measures along, a contact triangle at a
     /// steep wall that was wet may fail the projection test and stay fluid; 0 for none.
     pub hysteresis: f64,
+    /// `distance` holds for every fluid node of a triangle on dry wall, not only for free-surface
+    /// ones (`remesh.wetting_any_node`).
+    pub any_node: bool,
 }
 
 impl Mesh {
