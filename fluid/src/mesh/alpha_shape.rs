@@ -229,18 +229,14 @@ fn wall_contact_is_wetted(nodes: &Nodes, rules: &WallRules, t: &[u32; 3]) -> boo
         ([f], [w0, w1]) => {
             let (a, b) = (x[*w0], x[*w1]);
             let mid = 0.5 * (a + b);
-            let edge = ((*w0).min(*w1) as u32, (*w0).max(*w1) as u32);
-            let was_wet = wetting.is_some_and(|w| w.previously_wetted.binary_search(&edge).is_ok());
-            let steep = is_steep(a, b, up);
-            let margin = if steep && was_wet { hysteresis } else { 0.0 };
-            let dry_and_far = !steep
-                && !was_wet
-                && wetting.and_then(|w| w.distance).is_some_and(|d| {
-                    crate::nodes::WallSegment { a, b, wall: 0 }.distance(x[*f]) > d
-                });
+            let margin = if is_steep(a, b, up) && segment_was_wet(rules, *w0, *w1) {
+                hysteresis
+            } else {
+                0.0
+            };
             projects_within(x[*f], a, b, margin)
                 && (x[*f] - mid).dot(&up) > rules.tol
-                && !dry_and_far
+                && !dry_floor_out_of_reach(nodes, rules, *f, *w0, *w1)
         }
         ([f0, f1], [w]) => {
             let margin = if rules.wet_steep[*w] { hysteresis } else { 0.0 };
@@ -248,6 +244,32 @@ fn wall_contact_is_wetted(nodes: &Nodes, rules: &WallRules, t: &[u32; 3]) -> boo
         }
         _ => true,
     }
+}
+
+/// Was the wall segment of nodes `w0`, `w1` wet in the previous mesh?
+fn segment_was_wet(rules: &WallRules, w0: usize, w1: usize) -> bool {
+    let edge = (w0.min(w1) as u32, w0.max(w1) as u32);
+    rules
+        .wetting
+        .is_some_and(|w| w.previously_wetted.binary_search(&edge).is_ok())
+}
+
+/// The wetting rule for the triangle of fluid node `f` on wall segment `w0`–`w1`: is the segment
+/// floor-like, dry in the previous mesh, and further from `f` than the wetting distance?
+fn dry_floor_out_of_reach(
+    nodes: &Nodes,
+    rules: &WallRules,
+    f: usize,
+    w0: usize,
+    w1: usize,
+) -> bool {
+    let (a, b) = (nodes.x[w0], nodes.x[w1]);
+    !is_steep(a, b, rules.up)
+        && !segment_was_wet(rules, w0, w1)
+        && rules
+            .wetting
+            .and_then(|w| w.distance)
+            .is_some_and(|d| crate::nodes::WallSegment { a, b, wall: 0 }.distance(nodes.x[f]) > d)
 }
 
 /// `remesh.wetting_any_node`, for a triangle of `fluid` and `walls` nodes whatever its fluid
@@ -263,16 +285,7 @@ fn wets_dry_wall_within(
 ) -> bool {
     let x = &nodes.x;
     match (fluid, walls) {
-        ([f], [w0, w1]) => {
-            let (a, b) = (x[*w0], x[*w1]);
-            let edge = ((*w0).min(*w1) as u32, (*w0).max(*w1) as u32);
-            let was_wet = rules
-                .wetting
-                .is_some_and(|w| w.previously_wetted.binary_search(&edge).is_ok());
-            is_steep(a, b, rules.up)
-                || was_wet
-                || crate::nodes::WallSegment { a, b, wall: 0 }.distance(x[*f]) <= distance
-        }
+        ([f], [w0, w1]) => !dry_floor_out_of_reach(nodes, rules, *f, *w0, *w1),
         ([f0, f1], [w]) => {
             rules.wet[*w] || (x[*f0] - x[*w]).norm().min((x[*f1] - x[*w]).norm()) <= distance
         }
