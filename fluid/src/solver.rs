@@ -431,6 +431,7 @@ impl FluidSolver {
                     distance: None,
                     hysteresis: cfg.remesh.wall_contact_hysteresis,
                     any_node: false,
+                    previously_in_mesh: &[],
                 };
                 mesh = build(&nodes, Some(wetting));
             }
@@ -738,11 +739,20 @@ impl FluidSolver {
             }
         }
         let wetted = merged(wetted, &climbed);
+        let mut previously_in_mesh = vec![false; self.nodes.len()];
+        if params.wetting_any_node {
+            for &n in previous.iter().flatten() {
+                if let Some(p) = previously_in_mesh.get_mut(n as usize) {
+                    *p = true;
+                }
+            }
+        }
         let wetting = Some(crate::mesh::Wetting {
             previously_wetted: &wetted,
             distance: (params.wetting_distance > 0.0).then_some(params.wetting_distance * h),
             hysteresis: params.wall_contact_hysteresis,
             any_node: params.wetting_any_node,
+            previously_in_mesh: &previously_in_mesh,
         });
         let control = (params.volume_control_radius > 0.0).then_some(VolumeControl {
             target,

@@ -25,9 +25,9 @@
 //! node is then inside them, not on their free surface, and wets the segment under it at any
 //! height (measured on the dam break at a/40 and a/80: its floor triangles average 0.37–0.47 h²
 //! with the fluid node 0.74–0.94 h up). With `remesh.wetting_any_node` the distance holds for
-//! every fluid node of a triangle on dry wall, and a dry wall node (in no segment wet before) is
-//! wetted only by a triangle with a fluid node within the distance (validation/README.md, "The
-//! wetting rule's gap").
+//! every fluid node of a triangle on dry wall, and a dry wall node (in no element and no wet
+//! segment of the previous mesh) is wetted only by a triangle with a fluid node within the
+//! distance (validation/README.md, "The wetting rule's gap").
 //!
 //! Hysteresis at steep walls (`remesh.wall_contact_hysteresis`): where a free surface meets a
 //! vertical wall level with a wall node, the projection tests above are decided by a hair. The
@@ -118,6 +118,12 @@ pub fn fluid_triangles_and_pool(
             (wet_steep[a], wet_steep[b]) = (true, true);
         }
     }
+    // A wall node the fluid touched only at the node (its triangles there had one wall node)
+    // is not dry either: the flow over it already covers it.
+    let previously_in_mesh = wetting.map_or(&[][..], |w| w.previously_in_mesh);
+    for (i, &touched) in previously_in_mesh.iter().enumerate().take(nodes.len()) {
+        wet[i] |= touched && !nodes.is_fluid(i);
+    }
     let rules = WallRules {
         surface: &surface,
         wet_steep: &wet_steep,
@@ -183,7 +189,7 @@ struct WallRules<'a> {
     surface: &'a [bool],
     /// Per node: a wall node with a steep segment wet in the previous mesh?
     wet_steep: &'a [bool],
-    /// Per node: a wall node with a segment wet in the previous mesh?
+    /// Per node: a wall node with a segment wet in the previous mesh, or in an element of it?
     wet: &'a [bool],
     /// Unit vector against gravity.
     up: Vec2,
@@ -274,8 +280,14 @@ fn dry_floor_out_of_reach(
 
 /// `remesh.wetting_any_node`, for a triangle of `fluid` and `walls` nodes whatever its fluid
 /// nodes: false if it lies on dry wall that no fluid node of it is within `distance` of. Dry wall
-/// is a floor-like segment of two wall nodes that was not wet in the previous mesh, or a wall
-/// node in no such segment (a triangle with one wall node).
+/// is a floor-like wall segment that was not wet in the previous mesh, or a wall node in no
+/// element and no wet segment of it (`WallRules::wet`; without the elements, a floor node that
+/// the flow touched only at the node was dry, and its triangles, their fluid nodes about 0.7 h
+/// away, left the fluid under running water). Two wall nodes that are not one segment (the diagonal of a tank's corner,
+/// or nodes of two walls) are judged node by node: each dry one must be within `distance` of the
+/// fluid node. (Judged as a segment, the corner's diagonal, 0.71 h from the fluid node over it,
+/// was dry floor out of reach, and the corner's two triangles left the fluid: the dam break lost
+/// h² at its back corner in the first steps.)
 fn wets_dry_wall_within(
     nodes: &Nodes,
     rules: &WallRules,
@@ -285,7 +297,12 @@ fn wets_dry_wall_within(
 ) -> bool {
     let x = &nodes.x;
     match (fluid, walls) {
-        ([f], [w0, w1]) => !dry_floor_out_of_reach(nodes, rules, *f, *w0, *w1),
+        ([f], [w0, w1]) if nodes.is_wall_edge(*w0 as u32, *w1 as u32) => {
+            !dry_floor_out_of_reach(nodes, rules, *f, *w0, *w1)
+        }
+        ([f], [w0, w1]) => [w0, w1]
+            .iter()
+            .all(|&&w| rules.wet[w] || (x[*f] - x[w]).norm() <= distance),
         ([f0, f1], [w]) => {
             rules.wet[*w] || (x[*f0] - x[*w]).norm().min((x[*f1] - x[*w]).norm()) <= distance
         }
@@ -362,11 +379,23 @@ mod tests {
         hysteresis: f64,
         any_node: bool,
     ) -> Mesh {
+        build_touched(n, previously_wetted, hysteresis, any_node, &[])
+    }
+
+    /// The same with the nodes that were in an element of the previous mesh.
+    fn build_touched(
+        n: &Nodes,
+        previously_wetted: &[(u32, u32)],
+        hysteresis: f64,
+        any_node: bool,
+        previously_in_mesh: &[bool],
+    ) -> Mesh {
         let wetting = crate::mesh::Wetting {
             previously_wetted,
             distance: Some(0.5),
             hysteresis,
             any_node,
+            previously_in_mesh,
         };
         Mesh::build(n, 1.0, 1.2, UP, Some(wetting), None)
     }
@@ -464,6 +493,46 @@ mod tests {
         // The segment's triangle is all the difference: 1 × 0.8 / 2.
         let lost = before.volume(&n.x) - after.volume(&n.x);
         assert!((lost - 0.4).abs() < 1e-12, "{lost}");
+    }
+
+    #[test]
+    fn with_any_node_a_wet_tank_corner_stays_fluid_whichever_diagonal_delaunay_picks() {
+        // The corner square's diagonal joins a left-wall node and a floor node: not a wall
+        // segment, so not dry floor, though the fluid node over it is 0.71 h away.
+        let wet = [(1, 2), (2, 3), (3, 4), (4, 5), (5, 6)];
+        for eps in [1e-9, -1e-9] {
+            let mut n = corner_tank();
+            n.x[4].y += eps; // floor node (1, 0)
+            let m = build_wetting(&n, &wet, 0.0, true);
+            assert!(
+                (m.volume(&n.x) - 6.0).abs() < 1e-6,
+                "volume {} with eps {eps}",
+                m.volume(&n.x)
+            );
+        }
+    }
+
+    #[test]
+    fn with_any_node_a_floor_node_the_fluid_touched_is_not_dry() {
+        // Floor 0, 1, 2, no segment wet; fluid nodes at (0.3, 0.7) and (1.7, 0.7), and one above
+        // them, so the triangle on floor node 1 has its fluid nodes 0.99 h from it. Dry, node 1
+        // is wetted only within 0.5 h; in an element of the previous mesh, it is not dry.
+        let mut n = Nodes::default();
+        wall(&mut n, &[(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)]);
+        for (x, y) in [(0.3, 0.7), (1.7, 0.7), (1.0, 1.4)] {
+            fluid(&mut n, x, y);
+        }
+        let on_node_1 = |m: &Mesh| {
+            m.elements
+                .iter()
+                .any(|e| e.contains(&1) && e.iter().filter(|&&i| i >= 3).count() == 2)
+        };
+        let default = build_touched(&n, &[], 0.0, false, &[]);
+        let dry = build_touched(&n, &[], 0.0, true, &[]);
+        let touched = build_touched(&n, &[], 0.0, true, &[false, true, false]);
+        assert!(on_node_1(&default), "{:?}", default.elements);
+        assert!(!on_node_1(&dry), "{:?}", dry.elements);
+        assert!(on_node_1(&touched), "{:?}", touched.elements);
     }
 
     #[test]

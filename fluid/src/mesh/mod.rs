@@ -59,6 +59,9 @@ pub struct Wetting<'a> {
     /// `distance` holds for every fluid node of a triangle on dry wall, not only for free-surface
     /// ones (`remesh.wetting_any_node`).
     pub any_node: bool,
+    /// Per node: was it in an element of the previous mesh? With `any_node` such a wall node is
+    /// not dry, though no segment of it was wet. Nodes past the end were not.
+    pub previously_in_mesh: &'a [bool],
 }
 
 impl Mesh {

@@ -67,6 +67,10 @@ struct Args {
     /// `_insert_fluid`.
     #[arg(long)]
     insert_fluid_velocity: bool,
+    /// Turn on `fluid.remesh.wetting_any_node` (the wetting distance holds for every fluid node
+    /// of a triangle on dry wall, not only the surface's): the runs are named with `_wet_any`.
+    #[arg(long)]
+    wetting_any_node: bool,
 }
 
 struct RunResult {
@@ -129,6 +133,9 @@ fn main() -> Result<()> {
             }
             if args.insert_fluid_velocity {
                 name.push_str("_insert_fluid");
+            }
+            if args.wetting_any_node {
+                name.push_str("_wet_any");
             }
             let dir = args.out.join(&name);
             let mut scene = scene_for(&base, &name, a / n, cfl, args.t_end, &args)?;
@@ -240,6 +247,9 @@ fn scene_for(
     }
     if args.insert_fluid_velocity {
         set_remesh("insert_velocity", "fluid_nodes".into())?;
+    }
+    if args.wetting_any_node {
+        set_remesh("wetting_any_node", true.into())?;
     }
     let solver = fluid
         .entry("solver")
