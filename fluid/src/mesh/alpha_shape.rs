@@ -26,8 +26,8 @@
 //! height (measured on the dam break at a/40 and a/80: its floor triangles average 0.37–0.47 h²
 //! with the fluid node 0.74–0.94 h up). With `remesh.wetting_any_node` the distance holds for
 //! every fluid node of a triangle on dry wall, and a dry wall node (in no element and no wet
-//! segment of the previous mesh) is wetted only by a triangle with a fluid node within the
-//! distance (validation/README.md, "The wetting rule's gap").
+//! segment of the previous mesh, and on no steep segment) is wetted only by a triangle with a
+//! fluid node within the distance (validation/README.md, "The wetting rule's gap").
 //!
 //! Hysteresis at steep walls (`remesh.wall_contact_hysteresis`): where a free surface meets a
 //! vertical wall level with a wall node, the projection tests above are decided by a hair. The
@@ -124,6 +124,18 @@ pub fn fluid_triangles_and_pool(
     for (i, &touched) in previously_in_mesh.iter().enumerate().take(nodes.len()) {
         wet[i] |= touched && !nodes.is_fluid(i);
     }
+    // The wetting distance is the floor's: a wall node with a steep segment is never dry for
+    // it, so a level rising up a wall wets it as without `wetting_any_node` (held to 0.5 h, the
+    // fluid node beside a wall, about h from it, could not climb it: a sloshing tank's period
+    // came out 27% short).
+    if wetting.is_some_and(|w| w.any_node) {
+        for &(a, b) in &nodes.wall_edges {
+            let (a, b) = (a as usize, b as usize);
+            if is_steep(x[a], x[b], up) {
+                (wet[a], wet[b]) = (true, true);
+            }
+        }
+    }
     let rules = WallRules {
         surface: &surface,
         wet_steep: &wet_steep,
@@ -189,7 +201,8 @@ struct WallRules<'a> {
     surface: &'a [bool],
     /// Per node: a wall node with a steep segment wet in the previous mesh?
     wet_steep: &'a [bool],
-    /// Per node: a wall node with a segment wet in the previous mesh, or in an element of it?
+    /// Per node: a wall node with a segment wet in the previous mesh, or in an element of it,
+    /// or (with `wetting_any_node`) with a steep segment: not dry for the wetting distance?
     wet: &'a [bool],
     /// Unit vector against gravity.
     up: Vec2,
@@ -280,8 +293,8 @@ fn dry_floor_out_of_reach(
 
 /// `remesh.wetting_any_node`, for a triangle of `fluid` and `walls` nodes whatever its fluid
 /// nodes: false if it lies on dry wall that no fluid node of it is within `distance` of. Dry wall
-/// is a floor-like wall segment that was not wet in the previous mesh, or a wall node in no
-/// element and no wet segment of it (`WallRules::wet`; without the elements, a floor node that
+/// is a floor-like wall segment that was not wet in the previous mesh, or a wall node with no
+/// steep segment in no element and no wet segment of it (`WallRules::wet`; without the elements, a floor node that
 /// the flow touched only at the node was dry, and its triangles, their fluid nodes about 0.7 h
 /// away, left the fluid under running water). Two wall nodes that are not one segment (the diagonal of a tank's corner,
 /// or nodes of two walls) are judged node by node: each dry one must be within `distance` of the
@@ -533,6 +546,25 @@ mod tests {
         assert!(on_node_1(&default), "{:?}", default.elements);
         assert!(!on_node_1(&dry), "{:?}", dry.elements);
         assert!(on_node_1(&touched), "{:?}", touched.elements);
+    }
+
+    #[test]
+    fn with_any_node_a_level_rising_up_a_steep_wall_still_wets_it() {
+        // Left wall x = 0, nodes at y = 0..3, none wet or in a previous element; a column of
+        // fluid nodes 0.9 h from it. The triangle of wall node (0, 2) and the fluid nodes at
+        // y = 1.5 and 2.5 (1.03 h from it) is the level climbing the wall: kept as by default.
+        let mut n = Nodes::default();
+        wall(&mut n, &[(0.0, 0.0), (0.0, 1.0), (0.0, 2.0), (0.0, 3.0)]);
+        for y in [0.5, 1.5, 2.5] {
+            fluid(&mut n, 0.9, y);
+        }
+        let climbs = |m: &Mesh| {
+            m.elements
+                .iter()
+                .any(|e| e.contains(&2) && e.iter().filter(|&&i| i >= 4).count() == 2)
+        };
+        assert!(climbs(&build_touched(&n, &[], 0.0, false, &[])));
+        assert!(climbs(&build_touched(&n, &[], 0.0, true, &[])));
     }
 
     #[test]
