@@ -252,8 +252,8 @@ pub struct RemeshParams {
     /// The wetting distance applies to every fluid node of a contact triangle on dry wall, not
     /// only to free-surface ones: a dry floor-like segment is wetted (a triangle of it and a
     /// fluid node) only by a fluid node within `wetting_distance` of it, and a dry wall node (in
-    /// no segment wet in the previous mesh) only by a triangle with a fluid node within
-    /// `wetting_distance` of it. Off: a fluid node that the alpha triangles surround (as those
+    /// no element and no wet segment of the previous mesh, and on no steep segment) only by a
+    /// triangle with a fluid node within `wetting_distance` of it. Off: a fluid node that the alpha triangles surround (as those
     /// reaching to the dry floor ahead of a surge's nose do) wets at any distance.
     pub wetting_any_node: bool,
     /// A contact triangle at a steep wall (more than 45° from horizontal) that was wet in the

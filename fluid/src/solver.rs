@@ -739,8 +739,10 @@ impl FluidSolver {
             }
         }
         let wetted = merged(wetted, &climbed);
-        let mut previously_in_mesh = vec![false; self.nodes.len()];
+        // Only `wetting_any_node` reads it.
+        let mut previously_in_mesh = Vec::new();
         if params.wetting_any_node {
+            previously_in_mesh.resize(self.nodes.len(), false);
             for &n in previous.iter().flatten() {
                 if let Some(p) = previously_in_mesh.get_mut(n as usize) {
                     *p = true;

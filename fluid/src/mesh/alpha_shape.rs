@@ -294,13 +294,14 @@ fn dry_floor_out_of_reach(
 /// `remesh.wetting_any_node`, for a triangle of `fluid` and `walls` nodes whatever its fluid
 /// nodes: false if it lies on dry wall that no fluid node of it is within `distance` of. Dry wall
 /// is a floor-like wall segment that was not wet in the previous mesh, or a wall node with no
-/// steep segment in no element and no wet segment of it (`WallRules::wet`; without the elements, a floor node that
-/// the flow touched only at the node was dry, and its triangles, their fluid nodes about 0.7 h
-/// away, left the fluid under running water). Two wall nodes that are not one segment (the diagonal of a tank's corner,
-/// or nodes of two walls) are judged node by node: each dry one must be within `distance` of the
-/// fluid node. (Judged as a segment, the corner's diagonal, 0.71 h from the fluid node over it,
-/// was dry floor out of reach, and the corner's two triangles left the fluid: the dam break lost
-/// h² at its back corner in the first steps.)
+/// steep segment in no element and no wet segment of it (`WallRules::wet`; without the
+/// elements, a floor node that the flow touched only at the node was dry, and its triangles,
+/// their fluid nodes about 0.7 h away, left the fluid under running water). Two wall nodes that
+/// are not one segment (the diagonal of a tank's corner, or nodes of two walls) are judged node
+/// by node: each dry one must be within `distance` of the fluid node. (Judged as a segment, the
+/// corner's diagonal, 0.71 h from the fluid node over it, was dry floor out of reach, and the
+/// corner's two triangles left the fluid: the dam break lost h² at its back corner in the first
+/// steps.)
 fn wets_dry_wall_within(
     nodes: &Nodes,
     rules: &WallRules,
@@ -309,16 +310,15 @@ fn wets_dry_wall_within(
     distance: f64,
 ) -> bool {
     let x = &nodes.x;
+    // Wall node `w` is not dry, or one of the fluid nodes is within the distance of it.
+    let reached =
+        |w: usize| rules.wet[w] || fluid.iter().any(|&f| (x[f] - x[w]).norm() <= distance);
     match (fluid, walls) {
         ([f], [w0, w1]) if nodes.is_wall_edge(*w0 as u32, *w1 as u32) => {
             !dry_floor_out_of_reach(nodes, rules, *f, *w0, *w1)
         }
-        ([f], [w0, w1]) => [w0, w1]
-            .iter()
-            .all(|&&w| rules.wet[w] || (x[*f] - x[w]).norm() <= distance),
-        ([f0, f1], [w]) => {
-            rules.wet[*w] || (x[*f0] - x[*w]).norm().min((x[*f1] - x[*w]).norm()) <= distance
-        }
+        ([_], [w0, w1]) => reached(*w0) && reached(*w1),
+        ([_, _], [w]) => reached(*w),
         _ => true,
     }
 }
