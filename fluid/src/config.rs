@@ -279,12 +279,13 @@ pub struct RemeshParams {
     /// up (the run-up leaving a wall, a plunging wave raining drops); with 2.0, none.
     pub volume_control_reach: f64,
     /// With the volume control on: when the remeshes have drifted from the fluid's volume by
-    /// more than h² (what the control catches up in one remesh), the free surface is moved
-    /// along its outward normal by one common distance, at most 0.1 h per remesh, to give the
-    /// drift back (see `mesh::volume_control::displace_surface`). A calm surface has no
-    /// triangle for the control to add or remove, and a level going up and down a steep wall
-    /// loses what the wall rules drop; measured on a sloshing tank, 1.2% in 3.4 periods
-    /// without it (validation/README.md, "Sloshing tank"). False lets the drift stand.
+    /// more than h², or 0.05% of the water where that is less (what the control catches up in
+    /// one remesh), the free surface is moved along its outward normal by one common distance,
+    /// at most 0.1 h per remesh, to give the drift back (see
+    /// `mesh::volume_control::displace_surface`). A calm surface has no triangle for the
+    /// control to add or remove, and a level going up and down a steep wall loses what the
+    /// wall rules drop; measured on a sloshing tank, 1.6% in 3.4 periods without it
+    /// (validation/README.md, "Sloshing tank"). False lets the drift stand.
     pub volume_surface_correction: bool,
     /// The velocity a node inserted in a large triangle starts with (see [`InsertVelocity`]).
     pub insert_velocity: InsertVelocity,

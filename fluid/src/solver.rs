@@ -340,7 +340,8 @@ pub struct FluidSolver {
     /// control of the next remesh makes it up, so that the residuals of single remeshes (up to
     /// a boundary triangle each, or more where the control finds no triangle to add) do not add
     /// up over a run (measured on the dam break: −0.7% by T = 8 without it). One remesh makes
-    /// up at most h² of it (about two triangles), so that a drift built up over several remeshes
+    /// up at most h² of it (about two triangles; less on a coarse mesh, see
+    /// [`DRIFT_LIMIT_FRACTION`]), so that a drift built up over several remeshes
     /// (where the fluid leaves a wall, the control has nothing to add) is not given back in
     /// one: uncapped, a single remesh of the dam break at a/40 gave back 0.098% at once.
     remesh_volume_drift: f64,
@@ -717,7 +718,8 @@ impl FluidSolver {
         // left the container, and prefers the old mesh's triangles (renumbered past the removed
         // nodes).
         let before = self.volume() - changes.outflow_volume;
-        let catch_up = h * h;
+        // The drift a remesh leaves: h², or less where h² is a large part of the water.
+        let catch_up = (h * h).min(DRIFT_LIMIT_FRACTION * before.abs());
         let target = before - self.remesh_volume_drift.clamp(-catch_up, catch_up);
         let renumber = nodes::renumbering(&keep, &freed);
         let previous = previous_elements(&self.mesh.elements, &renumber);
@@ -831,7 +833,7 @@ impl FluidSolver {
                 }
             }
         }
-        // What the control could not catch up: beyond h², the surface gives it back.
+        // What the control could not catch up: beyond `catch_up`, the surface gives it back.
         let drift = self.remesh_volume_drift + self.volume() - before;
         if control.is_some() && params.volume_surface_correction && drift.abs() > catch_up {
             changes.surface_correction = crate::mesh::volume_control::displace_surface(
@@ -1591,6 +1593,15 @@ const TANGENT_REFRESH_ITERATION: usize = 3;
 
 /// The volume control leaves a remesh's volume change alone below this fraction of the volume.
 const VOLUME_CONTROL_TOLERANCE: f64 = 1e-5;
+
+/// The largest drift from the fluid's volume that the remeshes leave, as a fraction of it,
+/// where h² is more (a coarse mesh: h² is 0.125% of the dam break's water at a/20, 0.031% at
+/// a/40). A remesh that finds a larger drift gives it back at once (the control's target, then
+/// the surface correction), so this is also about what one remesh changes: half of the dam
+/// break's bound for one remesh (0.1%). Measured at a/20, with a drift held to h² instead, two
+/// contact triangles dropped in two steps (h²/2 each) left the water 0.119% short, and the
+/// correction gave it back in one remesh.
+const DRIFT_LIMIT_FRACTION: f64 = 5e-4;
 
 /// The largest distance, × h, that one remesh moves the free surface to give back the remeshes'
 /// drift (`remesh.volume_surface_correction`); what is left waits for the next remesh.

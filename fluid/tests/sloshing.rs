@@ -5,8 +5,9 @@
 //! remesh keeps the volume where a free surface moves along a steep wall. The wall rules drop a
 //! contact triangle of about h²/2 as the level falls past a wall node and take a smaller one back
 //! as it rises, and a calm surface has no triangle across it for the volume control to add: the
-//! run lost 1.16% by 4 s before `remesh.volume_surface_correction` (1.9% by 6 s), which gives
-//! what the remeshes have lost beyond h² back by moving the free surface out.
+//! run loses 1.6% by 4 s without `remesh.volume_surface_correction`, which gives what the
+//! remeshes have lost beyond h² (or 0.05% of the water where that is less) back by moving the
+//! free surface out.
 
 use fluid::config::{FluidConfig, WallConfig};
 use fluid::FluidSolver;
@@ -25,6 +26,8 @@ struct Run {
     energy: [f64; 5],
     /// The least and the largest sloshing energy over the run, J per m.
     energy_range: (f64, f64),
+    /// The remeshes where the surface correction acted.
+    corrections: usize,
 }
 
 /// The tank to `t_end`, with `extra` appended to the fluid table.
@@ -53,6 +56,7 @@ fn slosh(extra: &str, t_end: f64) -> Run {
         volume: vec![s.volume()],
         energy: [e0, 0.0, 0.0, 0.0, 0.0],
         energy_range: (e0, e0),
+        corrections: 0,
     };
     let mut last = run.energy[0];
     while s.t < t_end - 1e-12 {
@@ -63,6 +67,7 @@ fn slosh(extra: &str, t_end: f64) -> Run {
         run.energy[1] += after_remesh - last;
         if r.changes.surface_correction != 0.0 {
             run.energy[3] += after_remesh - last;
+            run.corrections += 1;
         } else if r.changes.control.added + r.changes.control.removed > 0 {
             run.energy[4] += after_remesh - last;
         }
@@ -84,14 +89,16 @@ fn slosh(extra: &str, t_end: f64) -> Run {
     println!(
         "sloshing energy at the end {:.3} E0: the remeshes changed it by {:+.3} E0 ({:+.3} E0 in \
          those with a surface correction, {:+.3} E0 in the others where the volume control \
-         acted), the solves by {:+.3} E0; over the run from {:.3} to {:.3} E0",
+         acted), the solves by {:+.3} E0; over the run from {:.3} to {:.3} E0; {} surface \
+         corrections",
         1.0 + (remesh + solve) / e0,
         remesh / e0,
         corrected / e0,
         controlled / e0,
         solve / e0,
         run.energy_range.0 / e0,
-        run.energy_range.1 / e0
+        run.energy_range.1 / e0,
+        run.corrections
     );
     run
 }
@@ -122,12 +129,14 @@ fn a_sloshing_tank_keeps_its_volume_and_the_period_of_linear_theory() {
         100.0 * (period / expected - 1.0),
         crossings.len()
     );
-    // After every remesh the remeshes' drift is within h² (0.128% of the water here) unless the
-    // correction's limits stop it (a shift above 0.1 h, an element inverted, a wall crossed),
-    // and the solves keep the volume to about 1e-7: 0.125% measured, 1.16% without the
-    // correction. This checks that the correction acts whenever it should.
-    assert!(error < 0.025f64.powi(2) / v0 + 1e-5, "volume error {error}");
-    // Measured −1.5% at h = 0.025 and −1.1% at h = 0.0125 (validation/README.md, "Sloshing").
+    // After every remesh the remeshes' drift is within h² or, where that is less, 0.05% of the
+    // water (h² is 0.128% of it here), unless the correction's limits stop it (a shift above
+    // 0.1 h, an element inverted, a wall crossed), and the solves keep the volume to about
+    // 1e-7: 0.048% measured, 1.59% without the correction. This checks that the correction
+    // acts whenever it should.
+    let limit = (0.025f64.powi(2) / v0).min(5e-4);
+    assert!(error < limit + 1e-5, "volume error {error}");
+    // Measured −1.75% at h = 0.025 and −1.1% at h = 0.0125 (validation/README.md, "Sloshing").
     assert!((period / expected - 1.0).abs() < 0.03, "period {period}");
 }
 

@@ -35,7 +35,8 @@
 //! volume. A drop removed for coming too close to another node or to a wall gives its volume to
 //! the mesh as a whole (the control makes it up where it can), not to the node it met.
 //!
-//! What the triangles cannot make up accumulates in the caller's drift. Beyond h², the caller
+//! What the triangles cannot make up accumulates in the caller's drift. Beyond h² (or 0.05% of
+//! the water where that is less), the caller
 //! moves the free surface out (or in) along its normal by one common distance to give it back
 //! ([`displace_surface`], `remesh.volume_surface_correction`).
 
