@@ -253,8 +253,11 @@ pub struct RemeshParams {
     /// only to free-surface ones: a dry floor-like segment is wetted (a triangle of it and a
     /// fluid node) only by a fluid node within `wetting_distance` of it, and a dry wall node (in
     /// no element and no wet segment of the previous mesh, and on no steep segment) only by a
-    /// triangle with a fluid node within `wetting_distance` of it. Off: a fluid node that the alpha triangles surround (as those
-    /// reaching to the dry floor ahead of a surge's nose do) wets at any distance.
+    /// triangle with a fluid node within `wetting_distance` of it. Off (the default until
+    /// 005e440): a fluid node that the alpha triangles surround (as those reaching to the dry
+    /// floor ahead of a surge's nose do) wets at any distance, and on the dam break the front
+    /// node then has no observed order at T = 2 (validation/README.md, "The wetting rule's
+    /// gap").
     pub wetting_any_node: bool,
     /// A contact triangle at a steep wall (more than 45° from horizontal) that was wet in the
     /// previous mesh stays fluid while it fails the projection test of the wall rules by less
@@ -319,7 +322,7 @@ impl Default for RemeshParams {
             insert_radius: 0.9,
             skip_displacement: 1e-3,
             wetting_distance: 0.5,
-            wetting_any_node: false,
+            wetting_any_node: true,
             wall_contact_hysteresis: 0.25,
             wall_contact_tracking: false,
             volume_control_radius: 1.5,

@@ -164,9 +164,13 @@ fn a_gate_lifted_at_once_releases_the_column_as_at_once() {
 /// after node management and no margin (the first version of the gate), all 13 freed nodes
 /// were removed again here (and 57 nodes for nearness to a wall over the a/40 dam break to T = 3
 /// with a gate at 1 m/s, against 10 without it). Here every gate node the edge has passed is
-/// under water and becomes a fluid node, at most two nodes go for nearness to a wall (the
-/// gate's edge is a wall's end, and the water runs past it: one goes; the instant release
-/// loses none), and the volume changes by less than 0.1%.
+/// under water and becomes a fluid node, at most two nodes go for nearness to a wall, and the
+/// volume changes by less than 0.1%. The two (measured) are not freed gate nodes: they are
+/// nodes of the nose landing on the dry floor 0.01–0.02 m past the gate, at about 1.1 m/s. With
+/// `remesh.wetting_any_node` (the default) a node over dry floor joins a triangle with it only
+/// within 0.5 h, and the next steps bring it within the 0.3 h of removal; the instant release
+/// loses 3 such nodes by 0.1 s (none with the option off, and then one here: the gate's edge
+/// is a wall's end, and the water runs past it).
 #[test]
 fn a_slow_gate_frees_the_nodes_beside_it_for_good() {
     let mut gated = dam_break(Some(Opening {

@@ -67,10 +67,16 @@ struct Args {
     /// `_insert_fluid`.
     #[arg(long)]
     insert_fluid_velocity: bool,
-    /// Turn on `fluid.remesh.wetting_any_node` (the wetting distance holds for every fluid node
-    /// of a triangle on dry wall, not only the surface's): the runs are named with `_wet_any`.
-    #[arg(long)]
+    /// Set `fluid.remesh.wetting_any_node = true` in the scene (the wetting distance holds for
+    /// every fluid node of a triangle on dry wall, not only the surface's): the runs are named
+    /// with `_wet_any`. The default since the commit after 005e440; the flag names the runs
+    /// made before as they were.
+    #[arg(long, conflicts_with = "no_wetting_any_node")]
     wetting_any_node: bool,
+    /// Set `fluid.remesh.wetting_any_node = false` (the default until 005e440, which the
+    /// figures measured with the option off used): the runs are named with `_wet_off`.
+    #[arg(long)]
+    no_wetting_any_node: bool,
 }
 
 struct RunResult {
@@ -136,6 +142,9 @@ fn main() -> Result<()> {
             }
             if args.wetting_any_node {
                 name.push_str("_wet_any");
+            }
+            if args.no_wetting_any_node {
+                name.push_str("_wet_off");
             }
             let dir = args.out.join(&name);
             let mut scene = scene_for(&base, &name, a / n, cfl, args.t_end, &args)?;
@@ -248,8 +257,8 @@ fn scene_for(
     if args.insert_fluid_velocity {
         set_remesh("insert_velocity", "fluid_nodes".into())?;
     }
-    if args.wetting_any_node {
-        set_remesh("wetting_any_node", true.into())?;
+    if args.wetting_any_node || args.no_wetting_any_node {
+        set_remesh("wetting_any_node", args.wetting_any_node.into())?;
     }
     let solver = fluid
         .entry("solver")
