@@ -253,8 +253,8 @@ pub struct RemeshParams {
     /// only to free-surface ones: a dry floor-like segment is wetted (a triangle of it and a
     /// fluid node) only by a fluid node within `wetting_distance` of it, and a dry wall node (in
     /// no element and no wet segment of the previous mesh, and on no steep segment) only by a
-    /// triangle with a fluid node within `wetting_distance` of it. Off (the default until
-    /// 005e440): a fluid node that the alpha triangles surround (as those reaching to the dry
+    /// triangle with a fluid node within `wetting_distance` of it. Off (the default before
+    /// e05fd53): a fluid node that the alpha triangles surround (as those reaching to the dry
     /// floor ahead of a surge's nose do) wets at any distance, and on the dam break the front
     /// node then has no observed order at T = 2 (validation/README.md, "The wetting rule's
     /// gap").

@@ -69,11 +69,11 @@ struct Args {
     insert_fluid_velocity: bool,
     /// Set `fluid.remesh.wetting_any_node = true` in the scene (the wetting distance holds for
     /// every fluid node of a triangle on dry wall, not only the surface's): the runs are named
-    /// with `_wet_any`. The default since the commit after 005e440; the flag names the runs
+    /// with `_wet_any`. The default since e05fd53; the flag names the runs
     /// made before as they were.
     #[arg(long, conflicts_with = "no_wetting_any_node")]
     wetting_any_node: bool,
-    /// Set `fluid.remesh.wetting_any_node = false` (the default until 005e440, which the
+    /// Set `fluid.remesh.wetting_any_node = false` (the default before e05fd53, which the
     /// figures measured with the option off used): the runs are named with `_wet_off`.
     #[arg(long)]
     no_wetting_any_node: bool,
