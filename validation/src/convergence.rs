@@ -146,6 +146,61 @@ pub fn fit_order(levels: &[Level], p_range: (f64, f64)) -> Option<OrderFit> {
     })
 }
 
+/// The orders the least-squares fit of the reports scans.
+pub const P_SCAN: (f64, f64) = (0.1, 6.0);
+
+/// The level of the runs `values` at resolution n (spacing 1/n): their mean and the standard
+/// error of the mean. `None` for fewer than two runs or runs that are all alike (at a/10 the
+/// dam break's step is `dt_max` at every factor): they have no scatter to weigh the mean by,
+/// and the rounding of the mean would give one.
+pub fn level_of_runs(n: f64, values: &[f64]) -> Option<Level> {
+    if values.len() < 2 || values.iter().all(|&v| v == values[0]) {
+        return None;
+    }
+    let (mean, sd) = crate::mean_sd(values);
+    Some(Level {
+        h: 1.0 / n,
+        mean,
+        standard_error: sd / (values.len() as f64).sqrt(),
+    })
+}
+
+/// One line on the fit of [`fit_order`] over [`P_SCAN`] to `levels` (spacings 1/n, shown as
+/// a/n), naming the resolutions `left_out` (those without a scatter); `symbol` names the
+/// measure in φ(h → 0).
+pub fn report_fit(levels: &[Level], left_out: &[String], symbol: &str) -> String {
+    let left_out = if left_out.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " ({} left out: no scatter among its runs to weigh it by)",
+            left_out.join(", ")
+        )
+    };
+    let Some(f) = fit_order(levels, P_SCAN) else {
+        return format!("least-squares order: too few resolutions with a scatter{left_out}");
+    };
+    let bound = |b: Option<f64>, side: &str, end: f64| match b {
+        Some(p) => format!("{p:.2}"),
+        None => format!("{side} {end} (unbounded)"),
+    };
+    let used: Vec<String> = levels
+        .iter()
+        .map(|l| format!("a/{}", (1.0 / l.h).round()))
+        .collect();
+    format!(
+        "least-squares order over {}{left_out}: p = {:.2}, χ² within 1 of its least for \
+         p from {} to {}; {symbol}(h → 0) = {:.3}, χ² = {:.2} with {} degrees of freedom",
+        used.join(", "),
+        f.p,
+        bound(f.p_low, "below", P_SCAN.0),
+        bound(f.p_high, "above", P_SCAN.1),
+        f.phi0,
+        f.chi2,
+        f.dof
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -196,6 +251,20 @@ mod tests {
         let l = levels(|h| 1.0 + h.powf(1.3), &[1e-3; 3]);
         let f = fit_order(&l, (0.1, 6.0)).unwrap();
         assert!((f.p - 1.3).abs() < 1e-6 && f.chi2 < 1e-9, "{f:?}");
+    }
+
+    #[test]
+    fn a_level_weighs_its_mean_by_the_standard_error_of_its_runs() {
+        let l = level_of_runs(40.0, &[2.0, 2.2, 2.4, 2.6]).unwrap();
+        // sd = √(0.2 / 3) over four runs.
+        let se = (0.2f64 / 3.0).sqrt() / 2.0;
+        assert!(
+            (l.h - 0.025).abs() < 1e-15 && (l.mean - 2.3).abs() < 1e-12,
+            "{l:?}"
+        );
+        assert!((l.standard_error - se).abs() < 1e-12, "{l:?}");
+        assert!(level_of_runs(10.0, &[2.5, 2.5, 2.5]).is_none());
+        assert!(level_of_runs(10.0, &[2.5]).is_none());
     }
 
     #[test]

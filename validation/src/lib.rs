@@ -124,6 +124,17 @@ pub fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
+/// The mean and the sample standard deviation (NaN for fewer than two values).
+pub fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    let sd = if v.len() > 1 {
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+    } else {
+        f64::NAN
+    };
+    (m, sd)
+}
+
 /// The workspace root (for reference data and scenes).
 pub fn workspace_root() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")

@@ -17,10 +17,10 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use validation::convergence::{fit_order, Level};
+use validation::convergence::{level_of_runs, report_fit};
 use validation::dam_break::{errors, Curves, Setup, FRONT_WINDOW};
 use validation::plot::{lines, Curve};
-use validation::{interpolate, median, workspace_root, Series};
+use validation::{interpolate, mean_sd, median, workspace_root, Series};
 
 #[derive(Parser)]
 struct Args {
@@ -437,45 +437,6 @@ fn plot(out: &Path, results: &[RunResult]) -> Result<()> {
     Ok(())
 }
 
-/// The least-squares order of the means (`validation::convergence`), with the resolutions left
-/// out because their runs do not scatter (at a/10 the step is `dt_max` at every factor).
-fn report_fit(levels: &[Level], unweighed: &[String]) {
-    let left_out = if unweighed.is_empty() {
-        String::new()
-    } else {
-        format!(
-            " ({} left out: no scatter among its runs to weigh it by)",
-            unweighed.join(", ")
-        )
-    };
-    let Some(f) = fit_order(levels, P_SCAN) else {
-        println!("  least-squares order: too few resolutions with a scatter{left_out}");
-        return;
-    };
-    let bound = |b: Option<f64>, side: &str, end: f64| match b {
-        Some(p) => format!("{p:.2}"),
-        None => format!("{side} {end} (unbounded)"),
-    };
-    let used: Vec<String> = levels
-        .iter()
-        .map(|l| format!("a/{}", (1.0 / l.h).round()))
-        .collect();
-    println!(
-        "  least-squares order over {}{left_out}: p = {:.2}, χ² within 1 of its least for \
-         p from {} to {}; Z(h → 0) = {:.3}, χ² = {:.2} with {} degrees of freedom",
-        used.join(", "),
-        f.p,
-        bound(f.p_low, "below", P_SCAN.0),
-        bound(f.p_high, "above", P_SCAN.1),
-        f.phi0,
-        f.chi2,
-        f.dof
-    );
-}
-
-/// The orders the least-squares fit scans.
-const P_SCAN: (f64, f64) = (0.1, 6.0);
-
 /// Observed order of a front measure Z(T = 2) from successive halvings, for each time-step
 /// factor and for the mean over the factors: p = log2(|Z_h − Z_h/2| / |Z_h/2 − Z_h/4|). The
 /// mean is printed with the spread (sample standard deviation) over the factors: the front's
@@ -523,16 +484,9 @@ fn report_order(label: &str, results: &[RunResult], z_of: &dyn Fn(&RunResult) ->
             let (m, sd) = mean_sd(&z);
             means.push((n, m));
             shown.push(format!("a/{n} {m:.3} ± {sd:.3} ({} runs)", z.len()));
-            // Runs that are all alike (at a/10 the step is `dt_max` at every factor) have no
-            // scatter to weigh their mean by; the rounding of their mean would give one.
-            if z.len() > 1 && z.iter().any(|&v| v != z[0]) {
-                levels.push(Level {
-                    h: 1.0 / n,
-                    mean: m,
-                    standard_error: sd / (z.len() as f64).sqrt(),
-                });
-            } else {
-                unweighed.push(format!("a/{n}"));
+            match level_of_runs(n, &z) {
+                Some(l) => levels.push(l),
+                None => unweighed.push(format!("a/{n}")),
             }
         }
         println!(
@@ -540,7 +494,7 @@ fn report_order(label: &str, results: &[RunResult], z_of: &dyn Fn(&RunResult) ->
             shown.join(", ")
         );
         order(&means);
-        report_fit(&levels, &unweighed);
+        println!("  {}", report_fit(&levels, &unweighed, "Z"));
     }
 }
 
@@ -661,16 +615,6 @@ fn distinct(values: impl Iterator<Item = f64>) -> Vec<f64> {
 }
 
 /// Mean and sample standard deviation (NaN for fewer than two values).
-fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let m = v.iter().sum::<f64>() / v.len() as f64;
-    let sd = if v.len() > 1 {
-        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
-    } else {
-        f64::NAN
-    };
-    (m, sd)
-}
-
 /// The unshifted front error at each experimental point of the compared window, mean ±
 /// standard deviation over the runs at each resolution, and the range and median of each run's
 /// largest |error| (check 2's "within 15%").
