@@ -13,6 +13,10 @@
 //! A run folder is named with its resolution n (spacing a/n) and must hold the `series.csv` of
 //! a scene made as `work_precision` makes its scenes: the probes `front_x` and
 //! `front_x_depth_{δ}a` for each depth δ of the CSVs' `z_at_T2_depth_{δ}a` columns.
+//!
+//! `work_precision` writes Z to four decimals, so an order from its CSV can differ in the second
+//! decimal from the one it printed from the unrounded values (0.26 for 0.27 on the default's
+//! ensemble). A run given both in a CSV and as a folder counts twice: give each run once.
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
@@ -31,8 +35,8 @@ struct Args {
     #[arg(long, value_parser = parse_run)]
     run: Vec<(f64, PathBuf)>,
     /// `N:SD`: weigh resolution N's mean by the sample standard deviation SD in place of its
-    /// runs' own (for a resolution of two or three runs, whose own is barely measured). It is
-    /// printed beside the measured one.
+    /// runs' own (for a resolution of two or three runs, whose own is barely measured), for
+    /// every front measure alike. It is printed beside the measured one.
     #[arg(long, value_parser = parse_sd)]
     assume_sd: Vec<(f64, f64)>,
     /// Fit only these resolutions (default: all that the CSVs and runs hold).
@@ -85,7 +89,8 @@ fn main() -> Result<()> {
     }
     let mut values = Values::new();
     let mut depths: Option<Vec<String>> = None;
-    let mut same_depths = |found: Vec<String>, source: &str| -> Result<()> {
+    let mut same_depths = |mut found: Vec<String>, source: &str| -> Result<()> {
+        found.sort();
         match &depths {
             None => depths = Some(found),
             Some(d) if *d != found => bail!(
@@ -111,6 +116,13 @@ fn main() -> Result<()> {
                 .column(column)
                 .with_context(|| path.display().to_string())?;
             for (&n, z) in ns.iter().zip(z) {
+                if !z.is_finite() {
+                    bail!(
+                        "{}: column {column} has {z} for a run at a/{n}: that run did not \
+                         reach T = 2",
+                        path.display()
+                    );
+                }
                 values
                     .entry(front.clone())
                     .or_default()
@@ -158,10 +170,21 @@ fn main() -> Result<()> {
                 .push(z);
         }
     }
+    let Some(held) = values.get(&None) else {
+        bail!("the CSVs hold no runs, and no --run was given");
+    };
     let wanted: Vec<u64> = args.resolutions.iter().map(|&n| key(n)).collect();
+    for &n in &args.resolutions {
+        if !held.contains_key(&key(n)) {
+            bail!("--resolutions names a/{n}, which no CSV or run holds");
+        }
+    }
     for &(n, _) in &args.assume_sd {
-        if !values[&None].contains_key(&key(n)) {
+        if !held.contains_key(&key(n)) {
             bail!("--assume-sd names a/{n}, which no CSV or run holds");
+        }
+        if !wanted.is_empty() && !wanted.contains(&key(n)) {
+            bail!("--assume-sd names a/{n}, which --resolutions leaves out");
         }
     }
     for (front, by_n) in &values {

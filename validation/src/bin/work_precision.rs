@@ -614,7 +614,6 @@ fn distinct(values: impl Iterator<Item = f64>) -> Vec<f64> {
     v
 }
 
-/// Mean and sample standard deviation (NaN for fewer than two values).
 /// The unshifted front error at each experimental point of the compared window, mean ±
 /// standard deviation over the runs at each resolution, and the range and median of each run's
 /// largest |error| (check 2's "within 15%").
