@@ -8,7 +8,7 @@
 //! Usage:
 //! `cargo run --release -p validation --bin front_order -- \
 //!     --csv validation/figures/work_precision_ensemble_21_default_e05fd53.csv \
-//!     [--run 320:out/wp320/n320_cfl1 ...] [--assume-sd 320:0.008] [--resolutions 40,80,160,320]`
+//!     [--run 320:out/wp320/n320_cfl1 ...] [--sd-from 320:160] [--resolutions 40,80,160,320]`
 //!
 //! A run folder is named with its resolution n (spacing a/n) and must hold the `series.csv` of
 //! a scene made as `work_precision` makes its scenes: the probes `front_x` and
@@ -34,27 +34,33 @@ struct Args {
     /// A run folder with its resolution, `N:DIR` (spacing a/N).
     #[arg(long, value_parser = parse_run)]
     run: Vec<(f64, PathBuf)>,
-    /// `N:SD`: weigh resolution N's mean by the sample standard deviation SD in place of its
-    /// runs' own (for a resolution of two or three runs, whose own is barely measured), for
-    /// every front measure alike. It is printed beside the measured one.
-    #[arg(long, value_parser = parse_sd)]
-    assume_sd: Vec<(f64, f64)>,
+    /// `N:M`: weigh resolution N's mean, for each front measure, by the sample standard
+    /// deviation of resolution M's runs in place of its own (for a resolution of one to three
+    /// runs, whose own is not or barely measured). The run-to-run scatter falls with the
+    /// spacing, so a coarser M overstates N's and weighs it less. It is printed beside the
+    /// measured one.
+    #[arg(long, value_parser = parse_sd_from)]
+    sd_from: Vec<(f64, f64)>,
     /// Fit only these resolutions (default: all that the CSVs and runs hold).
     #[arg(long, value_delimiter = ',')]
     resolutions: Vec<f64>,
 }
 
-fn parse_pair(s: &str) -> Result<(f64, &str), String> {
-    let (n, rest) = s
-        .split_once(':')
-        .ok_or_else(|| format!("expected N:VALUE, got {s:?}"))?;
+fn parse_resolution(n: &str) -> Result<f64, String> {
     let n: f64 = n
         .parse()
         .map_err(|_| format!("resolution {n:?} is not a number"))?;
     if !(n.is_finite() && n > 0.0) {
         return Err(format!("resolution must be positive, got {n}"));
     }
-    Ok((n, rest))
+    Ok(n)
+}
+
+fn parse_pair(s: &str) -> Result<(f64, &str), String> {
+    let (n, rest) = s
+        .split_once(':')
+        .ok_or_else(|| format!("expected N:VALUE, got {s:?}"))?;
+    Ok((parse_resolution(n)?, rest))
 }
 
 fn parse_run(s: &str) -> Result<(f64, PathBuf), String> {
@@ -62,15 +68,9 @@ fn parse_run(s: &str) -> Result<(f64, PathBuf), String> {
     Ok((n, PathBuf::from(dir)))
 }
 
-fn parse_sd(s: &str) -> Result<(f64, f64), String> {
-    let (n, sd) = parse_pair(s)?;
-    let sd: f64 = sd
-        .parse()
-        .map_err(|_| format!("standard deviation {sd:?} is not a number"))?;
-    if !(sd.is_finite() && sd > 0.0) {
-        return Err(format!("standard deviation must be positive, got {sd}"));
-    }
-    Ok((n, sd))
+fn parse_sd_from(s: &str) -> Result<(f64, f64), String> {
+    let (n, m) = parse_pair(s)?;
+    Ok((n, parse_resolution(m)?))
 }
 
 /// Z(T = 2) of every run, by front measure (`None` is the front, the last node;
@@ -179,12 +179,17 @@ fn main() -> Result<()> {
             bail!("--resolutions names a/{n}, which no CSV or run holds");
         }
     }
-    for &(n, _) in &args.assume_sd {
-        if !held.contains_key(&key(n)) {
-            bail!("--assume-sd names a/{n}, which no CSV or run holds");
+    for &(n, m) in &args.sd_from {
+        for r in [n, m] {
+            if !held.contains_key(&key(r)) {
+                bail!("--sd-from names a/{r}, which no CSV or run holds");
+            }
         }
         if !wanted.is_empty() && !wanted.contains(&key(n)) {
-            bail!("--assume-sd names a/{n}, which --resolutions leaves out");
+            bail!("--sd-from names a/{n}, which --resolutions leaves out");
+        }
+        if held[&key(m)].len() < 2 {
+            bail!("--sd-from takes the scatter of a/{m}, which has fewer than two runs");
         }
     }
     for (front, by_n) in &values {
@@ -192,13 +197,13 @@ fn main() -> Result<()> {
             None => "front Z (last node)".to_string(),
             Some(d) => format!("front Z at depth {d} a"),
         };
-        report(&label, by_n, &wanted, &args.assume_sd);
+        report(&label, by_n, &wanted, &args.sd_from);
     }
     Ok(())
 }
 
 /// The levels of one front measure and the fit of its order.
-fn report(label: &str, by_n: &BTreeMap<u64, Vec<f64>>, wanted: &[u64], assume_sd: &[(f64, f64)]) {
+fn report(label: &str, by_n: &BTreeMap<u64, Vec<f64>>, wanted: &[u64], sd_from: &[(f64, f64)]) {
     let mut shown = Vec::new();
     let mut means = Vec::new();
     let mut levels: Vec<Level> = Vec::new();
@@ -210,11 +215,14 @@ fn report(label: &str, by_n: &BTreeMap<u64, Vec<f64>>, wanted: &[u64], assume_sd
         let n = k as f64 / 1000.0;
         let (m, sd) = mean_sd(z);
         means.push(m);
-        let assumed = assume_sd.iter().find(|&&(an, _)| key(an) == k).map(|p| p.1);
+        let assumed = sd_from
+            .iter()
+            .find(|&&(an, _)| key(an) == k)
+            .map(|&(_, from)| (from, mean_sd(&by_n[&key(from)]).1));
         let mut text = format!("a/{n} {m:.4} ± {sd:.4} ({} runs", z.len());
         match (assumed, level_of_runs(n, z)) {
-            (Some(sd_assumed), _) => {
-                text.push_str(&format!("; weighed with sd {sd_assumed} assumed"));
+            (Some((from, sd_assumed)), _) => {
+                text.push_str(&format!("; weighed with a/{from}'s sd, {sd_assumed:.4}"));
                 levels.push(Level {
                     h: 1.0 / n,
                     mean: m,
