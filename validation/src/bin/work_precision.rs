@@ -9,7 +9,7 @@
 //! Usage (the coupler must be built first):
 //! `cargo build --release && cargo run --release -p validation --bin work_precision -- \
 //!     [--resolutions 20,40,80] [--cfl 1,0.5] [--t-end 0.4] [--front-depths 0.025,0.05,0.1] \
-//!     [--out out/work_precision] [--reuse [--no-run]] [--viscosity 0.1] [--alpha 1.3] \
+//!     [--out out/work_precision] [--reuse [--no-run] | --scenes-only] [--viscosity 0.1] [--alpha 1.3] \
 //!     [--wall-contact-tracking] [--insert-fluid-velocity]`
 //! Writes `work_precision.csv`, `work_precision_front.png` and `work_precision_volume.png`.
 
@@ -50,6 +50,11 @@ struct Args {
     /// with many at the coarser ones).
     #[arg(long, requires = "reuse")]
     no_run: bool,
+    /// Write the sweep's scene files into the output folder and run nothing: to run one by
+    /// hand, such as a finer resolution only as far as T = 2 (`front_order` reads its Z(T = 2)
+    /// with the sweep's CSV).
+    #[arg(long, conflicts_with = "reuse")]
+    scenes_only: bool,
     /// Dynamic viscosity μ, Pa s, in place of the scene's (water, 1e-3): the runs are named
     /// with it. To see whether the tip converges once the floor's viscous layer is resolved.
     #[arg(long)]
@@ -164,6 +169,10 @@ fn main() -> Result<()> {
                 continue;
             }
             std::fs::write(&scene_path, &text)?;
+            if args.scenes_only {
+                eprintln!("wrote {}", scene_path.display());
+                continue;
+            }
             eprintln!("running {name} ...");
             let status = Command::new(&coupler)
                 .args(["run", "--quiet", "--out"])
@@ -176,6 +185,9 @@ fn main() -> Result<()> {
             }
             results.push(evaluate(&dir, n, cfl, a, &root, &args.front_depths)?);
         }
+    }
+    if args.scenes_only {
+        return Ok(());
     }
     let front_rate = Setup { a, g: 9.81 }.front_rate();
     write_csv(
