@@ -82,6 +82,25 @@ fn key(n: f64) -> u64 {
     (n * 1000.0).round() as u64
 }
 
+/// The depths δ of a source's columns `{prefix}{δ}a`.
+fn depth_columns(s: &Series, prefix: &str) -> Vec<String> {
+    s.columns
+        .iter()
+        .filter_map(|c| c.strip_prefix(prefix)?.strip_suffix('a'))
+        .map(str::to_string)
+        .collect()
+}
+
+/// Adds one run's Z(T = 2) of `front` at resolution n.
+fn record(values: &mut Values, front: Option<String>, n: f64, z: f64) {
+    values
+        .entry(front)
+        .or_default()
+        .entry(key(n))
+        .or_default()
+        .push(z);
+}
+
 fn main() -> Result<()> {
     let args = Args::parse();
     if args.csv.is_empty() && args.run.is_empty() {
@@ -103,12 +122,7 @@ fn main() -> Result<()> {
     };
     for path in &args.csv {
         let s = Series::read(path)?;
-        let found: Vec<String> = s
-            .columns
-            .iter()
-            .filter_map(|c| c.strip_prefix("z_at_T2_depth_")?.strip_suffix('a'))
-            .map(str::to_string)
-            .collect();
+        let found = depth_columns(&s, "z_at_T2_depth_");
         same_depths(found.clone(), &path.display().to_string())?;
         let ns = s.column("n").with_context(|| path.display().to_string())?;
         let mut add = |front: Option<String>, column: &str| -> Result<()> {
@@ -123,12 +137,7 @@ fn main() -> Result<()> {
                         path.display()
                     );
                 }
-                values
-                    .entry(front.clone())
-                    .or_default()
-                    .entry(key(n))
-                    .or_default()
-                    .push(z);
+                record(&mut values, front.clone(), n, z);
             }
             Ok(())
         };
@@ -141,12 +150,7 @@ fn main() -> Result<()> {
     for (n, dir) in &args.run {
         let path = dir.join("series.csv");
         let s = Series::read(&path)?;
-        let found: Vec<String> = s
-            .columns
-            .iter()
-            .filter_map(|c| c.strip_prefix("front_x_depth_")?.strip_suffix('a'))
-            .map(str::to_string)
-            .collect();
+        let found = depth_columns(&s, "front_x_depth_");
         same_depths(found.clone(), &path.display().to_string())?;
         let fronts = std::iter::once((None, "front_x".to_string())).chain(found.iter().map(|d| {
             let column = format!("front_x_depth_{d}a");
@@ -162,12 +166,7 @@ fn main() -> Result<()> {
                     c.t_front.last().copied().unwrap_or(0.0)
                 )
             })?;
-            values
-                .entry(front)
-                .or_default()
-                .entry(key(*n))
-                .or_default()
-                .push(z);
+            record(&mut values, front, *n, z);
         }
     }
     let Some(held) = values.get(&None) else {
