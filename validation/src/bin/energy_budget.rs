@@ -21,10 +21,13 @@
 //! - by place, the two stages only: how far behind the front (the largest x of a fluid node in
 //!   the mesh before the remesh) the triangle's centroid lies, or whether it lies ahead of it,
 //!   and whether it is in the floor's layer (centroid below a/10), each with the volume the
-//!   remeshes moved there; and the volume they added beyond each x of `--beyond`;
+//!   remeshes moved there; and the volume they added beyond each x of `--beyond`; the inserting
+//!   stage alone in the floor's layer (triangles with a wall node, and of fluid nodes only) and
+//!   above it;
 //! - the floor's segments (between two floor nodes) that a remesh wets or dries at the nose: a
 //!   floor triangle put in whose segment was in no triangle taken out, or the other way round,
-//!   with how many, their mean area and the mean height of their third node.
+//!   with how many, their mean area and the mean height of their third node; both stages, and
+//!   the inserting stage alone.
 //!
 //! The water has no source of energy, so the sum can only fall; viscosity takes little of it
 //! before the impact on the right wall (`validation/README.md`, "A peer of another family").
@@ -106,14 +109,17 @@ struct Budget {
     behind: [Moved; 5],
     /// The same in the floor's layer (centroid below a/10) and above it.
     floor: [Moved; 2],
+    /// The inserting stage alone: in the floor's layer in triangles with a wall node, in those
+    /// of fluid nodes only, and above the layer.
+    inserting_floor: [Moved; 3],
     /// The floor's layer's part in triangles with a wall node, of those the part at the
     /// [`NOSE`], and the part in triangles of fluid nodes only.
     floor_walls: [Moved; 3],
     /// The volume the remeshes added beyond each of `Args::beyond`, m².
     beyond: Vec<f64>,
     /// Floor segments wetted and dried at the nose: count, summed area (m²) and summed height
-    /// of the third node (m).
-    wetted: [(usize, f64, f64); 2],
+    /// of the third node (m), by stage (meshing, inserting).
+    wetted: [[(usize, f64, f64); 2]; 2],
     /// Remeshes done, and those of them that inserted nodes.
     remeshes: (usize, usize),
     /// Nodes inserted at walls (a triangle with a wall node) and inside the water.
@@ -159,7 +165,7 @@ fn main() -> Result<()> {
         }
         b.inserted.0 += r.changes.inserted_at_walls;
         b.inserted.1 += r.changes.inserted - r.changes.inserted_at_walls;
-        for c in [&record.meshed, &record.inserted] {
+        for (stage, c) in [&record.meshed, &record.inserted].into_iter().enumerate() {
             let at_nose = |t: &TriangleState| front - t.centroid().x < NOSE * A;
             for (k, (put, taken)) in [(&c.added, &c.removed), (&c.removed, &c.added)]
                 .into_iter()
@@ -173,7 +179,7 @@ fn main() -> Result<()> {
                 for t in put.iter().filter(|t| at_nose(t)) {
                     if let Some((segment, top)) = floor_segment(t) {
                         if !others.contains(&segment) {
-                            let w = &mut b.wetted[k];
+                            let w = &mut b.wetted[stage][k];
                             *w = (w.0 + 1, w.1 + t.area(), w.2 + top);
                         }
                     }
@@ -198,6 +204,12 @@ fn main() -> Result<()> {
             b.floor_walls[0].add(c, rho, g, |t| on_floor(t) && t.wall_nodes > 0);
             b.floor_walls[1].add(c, rho, g, |t| on_floor(t) && t.wall_nodes > 0 && at_nose(t));
             b.floor_walls[2].add(c, rho, g, |t| on_floor(t) && t.wall_nodes == 0);
+            if k == 1 {
+                let i = &mut b.inserting_floor;
+                i[0].add(c, rho, g, |t| on_floor(t) && t.wall_nodes > 0);
+                i[1].add(c, rho, g, |t| on_floor(t) && t.wall_nodes == 0);
+                i[2].add(c, rho, g, |t| !on_floor(t));
+            }
         }
         let p = s.potential_energy();
         let end = (s.kinetic_energy() + p, s.field_kinetic_energy() + p);
@@ -213,16 +225,24 @@ fn main() -> Result<()> {
     }
     print_places(&b);
     let h = A / args.n;
-    for (k, name) in ["wetted", "dried"].into_iter().enumerate() {
-        let (count, area, top) = b.wetted[k];
-        let n = count.max(1) as f64;
-        println!(
-            "  floor segments {name} at the nose: {count}, {:.1} mm² in all, {:.2} h² and the \
-             third node {:.2} h high on average",
-            area * 1e6,
-            area / n / (h * h),
-            top / n / h
-        );
+    let both = |k: usize| {
+        let (m, i) = (b.wetted[0][k], b.wetted[1][k]);
+        (m.0 + i.0, m.1 + i.1, m.2 + i.2)
+    };
+    for (which, rows) in [
+        ("", [both(0), both(1)]),
+        (" by the inserting stage", b.wetted[1]),
+    ] {
+        for ((count, area, top), name) in rows.into_iter().zip(["wetted", "dried"]) {
+            let n = count.max(1) as f64;
+            println!(
+                "  floor segments {name} at the nose{which}: {count}, {:.1} mm² in all, {:.2} h² \
+                 and the third node {:.2} h high on average",
+                area * 1e6,
+                area / n / (h * h),
+                top / n / h
+            );
+        }
     }
     for (x, added) in args.beyond.iter().zip(&b.beyond) {
         println!(
@@ -333,5 +353,13 @@ fn print_places(b: &Budget) {
     row("above a/10".into(), &b.floor[1]);
     for (k, name) in ["meshing stage", "inserting stage"].into_iter().enumerate() {
         row(name.into(), &b.stage[k]);
+    }
+    let parts = [
+        "  of it in the floor layer, wall node",
+        "  of it in the floor layer, fluid only",
+        "  of it above a/10",
+    ];
+    for (name, m) in parts.into_iter().zip(&b.inserting_floor) {
+        row(name.into(), m);
     }
 }
