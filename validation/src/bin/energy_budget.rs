@@ -109,9 +109,9 @@ struct Budget {
     behind: [Moved; 5],
     /// The same in the floor's layer (centroid below a/10) and above it.
     floor: [Moved; 2],
-    /// The inserting stage alone: in the floor's layer in triangles with a wall node, in those
-    /// of fluid nodes only, and above the layer.
-    inserting_floor: [Moved; 3],
+    /// Each stage alone (meshing, inserting): in the floor's layer in triangles with a wall
+    /// node, of those at the [`NOSE`], in triangles of fluid nodes only, and above the layer.
+    stage_places: [[Moved; 4]; 2],
     /// The floor's layer's part in triangles with a wall node, of those the part at the
     /// [`NOSE`], and the part in triangles of fluid nodes only.
     floor_walls: [Moved; 3],
@@ -124,6 +124,9 @@ struct Budget {
     remeshes: (usize, usize),
     /// Nodes inserted at walls (a triangle with a wall node) and inside the water.
     inserted: (usize, usize),
+    /// Surface corrections after the mesh (`remesh.volume_surface_correction`), and the
+    /// volume they moved the surface out by, m².
+    corrections: (usize, f64),
 }
 
 fn main() -> Result<()> {
@@ -165,6 +168,10 @@ fn main() -> Result<()> {
         }
         b.inserted.0 += r.changes.inserted_at_walls;
         b.inserted.1 += r.changes.inserted - r.changes.inserted_at_walls;
+        if r.changes.surface_correction != 0.0 {
+            b.corrections.0 += 1;
+            b.corrections.1 += r.changes.surface_correction;
+        }
         for (stage, c) in [&record.meshed, &record.inserted].into_iter().enumerate() {
             let at_nose = |t: &TriangleState| front - t.centroid().x < NOSE * A;
             for (k, (put, taken)) in [(&c.added, &c.removed), (&c.removed, &c.added)]
@@ -204,12 +211,11 @@ fn main() -> Result<()> {
             b.floor_walls[0].add(c, rho, g, |t| on_floor(t) && t.wall_nodes > 0);
             b.floor_walls[1].add(c, rho, g, |t| on_floor(t) && t.wall_nodes > 0 && at_nose(t));
             b.floor_walls[2].add(c, rho, g, |t| on_floor(t) && t.wall_nodes == 0);
-            if k == 1 {
-                let i = &mut b.inserting_floor;
-                i[0].add(c, rho, g, |t| on_floor(t) && t.wall_nodes > 0);
-                i[1].add(c, rho, g, |t| on_floor(t) && t.wall_nodes == 0);
-                i[2].add(c, rho, g, |t| !on_floor(t));
-            }
+            let places = &mut b.stage_places[k];
+            places[0].add(c, rho, g, |t| on_floor(t) && t.wall_nodes > 0);
+            places[1].add(c, rho, g, |t| on_floor(t) && t.wall_nodes > 0 && at_nose(t));
+            places[2].add(c, rho, g, |t| on_floor(t) && t.wall_nodes == 0);
+            places[3].add(c, rho, g, |t| !on_floor(t));
         }
         let p = s.potential_energy();
         let end = (s.kinetic_energy() + p, s.field_kinetic_energy() + p);
@@ -303,7 +309,7 @@ fn print_line(s: &FluidSolver, b: &Budget, potential: f64) {
         "t {:.3} s: potential {potential:+.2}; remeshes {} ({} inserting {} nodes at walls, {} \
          inside)\n  lumped kinetic {:.2}: change {:+.3}, remeshes {:+.3}, solves {:+.3}\n  field \
          kinetic {:.2}: change {:+.3}, remeshes {:+.3} (meshing {:+.3}, inserting {:+.3}, after \
-         {:+.3}), solves {:+.3}",
+         {:+.3}), solves {:+.3}\n  surface corrections {} ({:+.1} mm²)",
         s.t,
         b.remeshes.0,
         b.remeshes.1,
@@ -320,6 +326,8 @@ fn print_line(s: &FluidSolver, b: &Budget, potential: f64) {
         b.stage[1].energy(),
         b.field[0] - stages,
         b.field[1],
+        b.corrections.0,
+        b.corrections.1 * 1e6,
     );
 }
 
@@ -351,15 +359,16 @@ fn print_places(b: &Budget) {
     );
     row("  of it of fluid nodes only".into(), &b.floor_walls[2]);
     row("above a/10".into(), &b.floor[1]);
-    for (k, name) in ["meshing stage", "inserting stage"].into_iter().enumerate() {
-        row(name.into(), &b.stage[k]);
-    }
     let parts = [
         "  of it in the floor layer, wall node",
+        "      at the nose",
         "  of it in the floor layer, fluid only",
         "  of it above a/10",
     ];
-    for (name, m) in parts.into_iter().zip(&b.inserting_floor) {
-        row(name.into(), m);
+    for (k, name) in ["meshing stage", "inserting stage"].into_iter().enumerate() {
+        row(name.into(), &b.stage[k]);
+        for (part, m) in parts.into_iter().zip(&b.stage_places[k]) {
+            row(part.into(), m);
+        }
     }
 }
