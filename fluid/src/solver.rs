@@ -141,6 +141,10 @@ pub struct StepReport {
     /// The same with the P1 field's kinetic energy ([`FluidSolver::field_kinetic_energy`]), J
     /// per m.
     pub field_energy_after_remesh: f64,
+    /// What the sliding wall nodes' carry of the water's velocity at the end of the step
+    /// ([`Nodes::carry_sliding_velocities`]) changed of the field's kinetic energy, J per m (0
+    /// without slip walls): a part of the step's change that the Newton loop does not make.
+    pub field_energy_carried: f64,
 }
 
 /// The fluid's momentum, weight and the walls' force on it at the end of a step, per unit
@@ -644,7 +648,11 @@ impl FluidSolver {
                     coupling.accept(it)?;
                     self.t += dt;
                     self.steps += 1;
+                    let has_slip = self.nodes.slip.iter().any(Option::is_some);
+                    let before = has_slip.then(|| self.field_kinetic_energy());
                     self.carry_sliding_velocities(dt);
+                    report.field_energy_carried =
+                        before.map_or(0.0, |e| self.field_kinetic_energy() - e);
                     self.move_walls(dt);
                     self.commit_coupling_fields(dt);
                     report.volume = self.volume();

@@ -124,6 +124,9 @@ struct Budget {
     remeshes: (usize, usize),
     /// Nodes inserted at walls (a triangle with a wall node) and inside the water.
     inserted: (usize, usize),
+    /// Of the solves' change of the field's energy, the sliding wall nodes' carry of the
+    /// water's velocity at the end of each step.
+    carried: f64,
     /// Surface corrections after the mesh (`remesh.volume_surface_correction`), and the
     /// volume they moved the surface out by, m².
     corrections: (usize, f64),
@@ -223,6 +226,7 @@ fn main() -> Result<()> {
         b.lumped[1] += end.0 - r.energy_after_remesh;
         b.field[0] += r.field_energy_after_remesh - last.1;
         b.field[1] += end.1 - r.field_energy_after_remesh;
+        b.carried += r.field_energy_carried;
         last = end;
         if s.t >= next - 1e-9 || s.t >= args.t_end - 1e-12 {
             print_line(&s, &b, p - p0);
@@ -309,7 +313,8 @@ fn print_line(s: &FluidSolver, b: &Budget, potential: f64) {
         "t {:.3} s: potential {potential:+.2}; remeshes {} ({} inserting {} nodes at walls, {} \
          inside)\n  lumped kinetic {:.2}: change {:+.3}, remeshes {:+.3}, solves {:+.3}\n  field \
          kinetic {:.2}: change {:+.3}, remeshes {:+.3} (meshing {:+.3}, inserting {:+.3}, after \
-         {:+.3}), solves {:+.3}\n  surface corrections {} ({:+.1} mm²)",
+         {:+.3}), solves {:+.3} (of it the sliding nodes' carry {:+.3})\n  surface corrections {} \
+         ({:+.1} mm²)",
         s.t,
         b.remeshes.0,
         b.remeshes.1,
@@ -326,6 +331,7 @@ fn print_line(s: &FluidSolver, b: &Budget, potential: f64) {
         b.stage[1].energy(),
         b.field[0] - stages,
         b.field[1],
+        b.carried,
         b.corrections.0,
         b.corrections.1 * 1e6,
     );
