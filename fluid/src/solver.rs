@@ -142,8 +142,9 @@ pub struct StepReport {
     /// per m.
     pub field_energy_after_remesh: f64,
     /// What the sliding wall nodes' carry of the water's velocity at the end of the step
-    /// ([`Nodes::carry_sliding_velocities`]) changed of the field's kinetic energy, J per m (0
-    /// without slip walls): a part of the step's change that the Newton loop does not make.
+    /// ([`Nodes::carry_sliding_velocities`]) changed of the field's kinetic energy, J per m: a part
+    /// of the step's change that the Newton loop does not make. Measured only for a run that
+    /// keeps a [`FluidSolver::remesh_record`] (a diagnostic run) and has slip walls; 0 otherwise.
     pub field_energy_carried: f64,
 }
 
@@ -648,8 +649,9 @@ impl FluidSolver {
                     coupling.accept(it)?;
                     self.t += dt;
                     self.steps += 1;
-                    let has_slip = self.nodes.slip.iter().any(Option::is_some);
-                    let before = has_slip.then(|| self.field_kinetic_energy());
+                    let measure =
+                        self.remesh_record.is_some() && self.nodes.slip.iter().any(Option::is_some);
+                    let before = measure.then(|| self.field_kinetic_energy());
                     self.carry_sliding_velocities(dt);
                     report.field_energy_carried =
                         before.map_or(0.0, |e| self.field_kinetic_energy() - e);

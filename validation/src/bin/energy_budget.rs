@@ -91,6 +91,15 @@ impl Moved {
         self.potential += only(&|t| t.potential_energy(rho, g));
     }
 
+    /// The sum of `parts`.
+    fn sum<'a>(parts: impl IntoIterator<Item = &'a Moved>) -> Moved {
+        parts.into_iter().fold(Moved::default(), |s, m| Moved {
+            volume: s.volume + m.volume,
+            kinetic: s.kinetic + m.kinetic,
+            potential: s.potential + m.potential,
+        })
+    }
+
     fn energy(&self) -> f64 {
         self.kinetic + self.potential
     }
@@ -107,14 +116,9 @@ struct Budget {
     stage: [Moved; 2],
     /// The meshed and inserted stages together, by band of [`BEHIND`].
     behind: [Moved; 5],
-    /// The same in the floor's layer (centroid below a/10) and above it.
-    floor: [Moved; 2],
     /// Each stage alone (meshing, inserting): in the floor's layer in triangles with a wall
     /// node, of those at the [`NOSE`], in triangles of fluid nodes only, and above the layer.
     stage_places: [[Moved; 4]; 2],
-    /// The floor's layer's part in triangles with a wall node, of those the part at the
-    /// [`NOSE`], and the part in triangles of fluid nodes only.
-    floor_walls: [Moved; 3],
     /// The volume the remeshes added beyond each of `Args::beyond`, m².
     beyond: Vec<f64>,
     /// Floor segments wetted and dried at the nose: count, summed area (m²) and summed height
@@ -207,13 +211,8 @@ fn main() -> Result<()> {
             for (x, added) in args.beyond.iter().zip(&mut b.beyond) {
                 *added += c.change(|t| clipped_area(t, x * A));
             }
-            b.floor[0].add(c, rho, g, |t| t.centroid().y < 0.1 * A);
-            b.floor[1].add(c, rho, g, |t| t.centroid().y >= 0.1 * A);
             let on_floor = |t: &TriangleState| t.centroid().y < 0.1 * A;
             let at_nose = |t: &TriangleState| front - t.centroid().x < NOSE * A;
-            b.floor_walls[0].add(c, rho, g, |t| on_floor(t) && t.wall_nodes > 0);
-            b.floor_walls[1].add(c, rho, g, |t| on_floor(t) && t.wall_nodes > 0 && at_nose(t));
-            b.floor_walls[2].add(c, rho, g, |t| on_floor(t) && t.wall_nodes == 0);
             let places = &mut b.stage_places[k];
             places[0].add(c, rho, g, |t| on_floor(t) && t.wall_nodes > 0);
             places[1].add(c, rho, g, |t| on_floor(t) && t.wall_nodes > 0 && at_nose(t));
@@ -357,14 +356,17 @@ fn print_places(b: &Budget) {
             m,
         );
     }
-    row("floor layer (below a/10)".into(), &b.floor[0]);
-    row("  of it with a wall node".into(), &b.floor_walls[0]);
+    // Both stages, by place: the stages' parts summed.
+    let both = |j: usize| Moved::sum(b.stage_places.iter().map(|p| &p[j]));
+    let [walls, nose, fluid, above] = [0, 1, 2, 3].map(both);
     row(
-        format!("      at the nose (< {NOSE} a behind)"),
-        &b.floor_walls[1],
+        "floor layer (below a/10)".into(),
+        &Moved::sum([&walls, &fluid]),
     );
-    row("  of it of fluid nodes only".into(), &b.floor_walls[2]);
-    row("above a/10".into(), &b.floor[1]);
+    row("  of it with a wall node".into(), &walls);
+    row(format!("      at the nose (< {NOSE} a behind)"), &nose);
+    row("  of it of fluid nodes only".into(), &fluid);
+    row("above a/10".into(), &above);
     let parts = [
         "  of it in the floor layer, wall node",
         "      at the nose",
