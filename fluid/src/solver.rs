@@ -141,11 +141,28 @@ pub struct StepReport {
     /// The same with the P1 field's kinetic energy ([`FluidSolver::field_kinetic_energy`]), J
     /// per m.
     pub field_energy_after_remesh: f64,
-    /// What the sliding wall nodes' carry of the water's velocity at the end of the step
-    /// ([`Nodes::carry_sliding_velocities`]) changed of the field's kinetic energy, J per m: a part
-    /// of the step's change that the Newton loop does not make. Measured only for a run that
-    /// keeps a [`FluidSolver::remesh_record`] (a diagnostic run) and has slip walls; 0 otherwise.
-    pub field_energy_carried: f64,
+    /// What the sliding wall nodes did to the energy in this step. Measured only for a run that
+    /// keeps a [`FluidSolver::remesh_record`] (a diagnostic run) and has slip walls; zero
+    /// otherwise.
+    pub sliding: SlidingEnergy,
+}
+
+/// The sliding wall nodes' part of a step's change of the water's energy, J per m: a node on a
+/// slip wall has the water's tangential velocity, but Step 4 moves it with its wall.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SlidingEnergy {
+    /// What their carry of the water's velocity at the end of the step
+    /// ([`Nodes::carry_sliding_velocities`]) changed of the field's kinetic energy: a part of
+    /// the step's change that the Newton loop does not make.
+    pub carried: f64,
+    /// What holding them in place changed of the field's kinetic and potential energy: the
+    /// energies at the end of the Newton loop less those with each sliding node moved by
+    /// ½(ⁿ⁺¹v + ⁿv) Δt, as Step 4 moves a fluid node (Eq. 31a).
+    pub held: [f64; 2],
+    /// Gravity's work on them in the step, Σ m_i g·½(ⁿ⁺¹v_i + ⁿv_i) Δt with lumped masses: what
+    /// the momentum balance gives them of kinetic energy from gravity, while their place (and
+    /// so the water's potential energy) does not follow their velocity.
+    pub gravity_work: f64,
 }
 
 /// The fluid's momentum, weight and the walls' force on it at the end of a step, per unit
@@ -651,9 +668,13 @@ impl FluidSolver {
                     self.steps += 1;
                     let measure =
                         self.remesh_record.is_some() && self.nodes.slip.iter().any(Option::is_some);
+                    if measure {
+                        (report.sliding.held, report.sliding.gravity_work) =
+                            self.held_sliding_energy(dt);
+                    }
                     let before = measure.then(|| self.field_kinetic_energy());
                     self.carry_sliding_velocities(dt);
-                    report.field_energy_carried =
+                    report.sliding.carried =
                         before.map_or(0.0, |e| self.field_kinetic_energy() - e);
                     self.move_walls(dt);
                     self.commit_coupling_fields(dt);
@@ -1560,6 +1581,32 @@ impl FluidSolver {
             }
         }
         freed
+    }
+
+    /// [`SlidingEnergy::held`] and [`SlidingEnergy::gravity_work`] at the end of the Newton loop.
+    fn held_sliding_energy(&mut self, dt: f64) -> ([f64; 2], f64) {
+        let energies = |s: &Self| [s.field_kinetic_energy(), s.potential_energy()];
+        let now = energies(self);
+        let sliding: Vec<usize> = (0..self.nodes.len())
+            .filter(|&i| DofMap::sliding(&self.nodes, &self.mesh, i).is_some())
+            .collect();
+        let mut mass = vec![0.0; self.nodes.len()];
+        for e in &self.mesh.elements {
+            let m = self.material.density * signed_area(&self.nodes.x, e) / 3.0;
+            for &i in e {
+                mass[i as usize] += m;
+            }
+        }
+        let held = self.nodes.x.clone();
+        let mut gravity_work = 0.0;
+        for &i in &sliding {
+            let shift = (self.nodes.v[i] + self.scratch.v_old[i]) * (0.5 * dt);
+            self.nodes.x[i] += shift;
+            gravity_work += mass[i] * self.gravity.dot(&shift);
+        }
+        let moved = energies(self);
+        self.nodes.x = held;
+        ([now[0] - moved[0], now[1] - moved[1]], gravity_work)
     }
 
     /// The sliding wall nodes take the velocity of the water that the step brought to them

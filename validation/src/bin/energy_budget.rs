@@ -9,7 +9,10 @@
 //! kinetic energy, its potential energy against the start, and the change of the two together
 //! summed over the run, split into the remeshes and the solves (the Newton loop and the position
 //! update, Steps 1–8). The kinetic energy is counted twice: with lumped nodal masses (the series'
-//! `fluid_kinetic_energy`) and as the P1 field's, ½ ρ ∫ |v|² dV.
+//! `fluid_kinetic_energy`) and as the P1 field's, ½ ρ ∫ |v|² dV. With `--slip`, the solves'
+//! change is printed with the sliding wall nodes' parts ([`fluid::solver::SlidingEnergy`]):
+//! their carry of the water's velocity, what holding them in place changes, and gravity's work
+//! on them; and with the volume the solves changed.
 //!
 //! The remeshes' change of the field's energy is then split, from the triangles each remesh took
 //! out and put in ([`fluid::mesh::record`]):
@@ -36,6 +39,7 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use fluid::mesh::record::{RemeshRecord, TriangleChanges, TriangleState};
 use fluid::nodes::Vec2;
+use fluid::solver::SlidingEnergy;
 use fluid::FluidSolver;
 use validation::dam_break::{fluid_scene, A};
 
@@ -128,9 +132,10 @@ struct Budget {
     remeshes: (usize, usize),
     /// Nodes inserted at walls (a triangle with a wall node) and inside the water.
     inserted: (usize, usize),
-    /// Of the solves' change of the field's energy, the sliding wall nodes' carry of the
-    /// water's velocity at the end of each step.
-    carried: f64,
+    /// What the sliding wall nodes did in the solves, summed over the run.
+    sliding: SlidingEnergy,
+    /// The solves' change of the water's volume, m².
+    solve_volume: f64,
     /// Surface corrections after the mesh (`remesh.volume_surface_correction`), and the
     /// volume they moved the surface out by, m².
     corrections: (usize, f64),
@@ -225,7 +230,12 @@ fn main() -> Result<()> {
         b.lumped[1] += end.0 - r.energy_after_remesh;
         b.field[0] += r.field_energy_after_remesh - last.1;
         b.field[1] += end.1 - r.field_energy_after_remesh;
-        b.carried += r.field_energy_carried;
+        let sl = &mut b.sliding;
+        sl.carried += r.sliding.carried;
+        sl.held[0] += r.sliding.held[0];
+        sl.held[1] += r.sliding.held[1];
+        sl.gravity_work += r.sliding.gravity_work;
+        b.solve_volume += r.volume - r.volume_after_remesh;
         last = end;
         if s.t >= next - 1e-9 || s.t >= args.t_end - 1e-12 {
             print_line(&s, &b, p - p0);
@@ -312,8 +322,9 @@ fn print_line(s: &FluidSolver, b: &Budget, potential: f64) {
         "t {:.3} s: potential {potential:+.2}; remeshes {} ({} inserting {} nodes at walls, {} \
          inside)\n  lumped kinetic {:.2}: change {:+.3}, remeshes {:+.3}, solves {:+.3}\n  field \
          kinetic {:.2}: change {:+.3}, remeshes {:+.3} (meshing {:+.3}, inserting {:+.3}, after \
-         {:+.3}), solves {:+.3} (of it the sliding nodes' carry {:+.3})\n  surface corrections {} \
-         ({:+.1} mm²)",
+         {:+.3}), solves {:+.3} ({:+.1} mm²)\n  sliding wall nodes in the solves: their carry {:+.3}, \
+         holding them in place {:+.3} (kinetic {:+.3}, potential {:+.3}), gravity's work on \
+         them {:+.3}\n  surface corrections {} ({:+.1} mm²)",
         s.t,
         b.remeshes.0,
         b.remeshes.1,
@@ -330,7 +341,12 @@ fn print_line(s: &FluidSolver, b: &Budget, potential: f64) {
         b.stage[1].energy(),
         b.field[0] - stages,
         b.field[1],
-        b.carried,
+        b.solve_volume * 1e6,
+        b.sliding.carried,
+        b.sliding.held[0] + b.sliding.held[1],
+        b.sliding.held[0],
+        b.sliding.held[1],
+        b.sliding.gravity_work,
         b.corrections.0,
         b.corrections.1 * 1e6,
     );
