@@ -125,6 +125,14 @@ fn bad_scenes_give_one_clear_error_naming_the_field_and_write_nothing() {
             "fluid.remesh.wall_contact_hysteresis",
         ),
         (
+            "wetting distance within the wall distance",
+            TANK.replace(
+                "viscosity = 1.0e-3",
+                "viscosity = 1.0e-3\nremesh = { wetting_distance = 0.25 }",
+            ),
+            "fluid.remesh.wetting_distance",
+        ),
+        (
             "pressure probe beside the tank",
             TANK.replace("point = [0.5, 0.0]", "point = [5.0, 0.0]"),
             "probes[0].point",

@@ -247,7 +247,8 @@ pub struct RemeshParams {
     pub skip_displacement: f64,
     /// A dry wall segment is wetted (a triangle of two wall nodes and a free-surface fluid node
     /// becomes fluid) only when the fluid node is within this distance (× h) of it; 0 wets any
-    /// segment the alpha shape reaches.
+    /// segment the alpha shape reaches. Otherwise it must exceed `wall_distance`, within which
+    /// node management removes a fluid node before the alpha shape looks for one.
     pub wetting_distance: f64,
     /// The wetting distance applies to every fluid node of a contact triangle on dry wall, not
     /// only to free-surface ones: a dry floor-like segment is wetted (a triangle of it and a
@@ -469,6 +470,15 @@ impl FluidConfig {
                 format!(
                     "must be a finite multiple of h at least remesh.volume_control_radius = {}, got {}",
                     m.volume_control_radius, m.volume_control_reach
+                ),
+            );
+        }
+        if m.wetting_distance > 0.0 && m.wetting_distance <= m.wall_distance {
+            return bad(
+                "remesh.wetting_distance",
+                format!(
+                    "must be 0 or above remesh.wall_distance = {}, got {}: node management removes every fluid node within wall_distance of a wall before the alpha shape, so no fluid node is ever within the wetting distance of a dry floor segment (on the dam break at a/80, 0.25 holds the front back by 0.75 a at T = 2)",
+                    m.wall_distance, m.wetting_distance
                 ),
             );
         }
