@@ -247,8 +247,9 @@ pub struct RemeshParams {
     pub skip_displacement: f64,
     /// A dry wall segment is wetted (a triangle of two wall nodes and a free-surface fluid node
     /// becomes fluid) only when the fluid node is within this distance (× h) of it; 0 wets any
-    /// segment the alpha shape reaches. Otherwise it must exceed `wall_distance`, within which
-    /// node management removes a fluid node before the alpha shape looks for one.
+    /// segment the alpha shape reaches. Otherwise, with `wetting_any_node`, it must exceed
+    /// `wall_distance`, within which node management removes a fluid node before the alpha
+    /// shape looks for one.
     pub wetting_distance: f64,
     /// The wetting distance applies to every fluid node of a contact triangle on dry wall, not
     /// only to free-surface ones: a dry floor-like segment is wetted (a triangle of it and a
@@ -473,11 +474,11 @@ impl FluidConfig {
                 ),
             );
         }
-        if m.wetting_distance > 0.0 && m.wetting_distance <= m.wall_distance {
+        if m.wetting_any_node && m.wetting_distance > 0.0 && m.wetting_distance <= m.wall_distance {
             return bad(
                 "remesh.wetting_distance",
                 format!(
-                    "must be 0 or above remesh.wall_distance = {}, got {}: node management removes every fluid node within wall_distance of a wall before the alpha shape, so no fluid node is ever within the wetting distance of a dry floor segment (on the dam break at a/80, 0.25 holds the front back by 0.75 a at T = 2)",
+                    "must be 0 or above remesh.wall_distance = {}, got {}: node management removes every fluid node within wall_distance of a wall before the alpha shape, so only a node inserted in the same remesh could wet a dry floor (on the dam break at a/80, 0.25 holds the front back by 0.75 a at T = 2); with remesh.wetting_any_node = false the check does not apply",
                     m.wall_distance, m.wetting_distance
                 ),
             );

@@ -156,12 +156,14 @@ pub struct SlidingEnergy {
     /// the step's change that the Newton loop does not make.
     pub carried: f64,
     /// What holding them in place changed of the field's kinetic and potential energy: the
-    /// energies at the end of the Newton loop less those with each sliding node moved by
-    /// ½(ⁿ⁺¹v + ⁿv) Δt, as Step 4 moves a fluid node (Eq. 31a).
+    /// energies at the end of the Newton loop less those with each sliding node placed at
+    /// ⁿx + ½(ⁿ⁺¹v + ⁿv) Δt, as Step 4 places a fluid node (Eq. 31a), instead of where its wall
+    /// took it.
     pub held: [f64; 2],
-    /// Gravity's work on them in the step, Σ m_i g·½(ⁿ⁺¹v_i + ⁿv_i) Δt with lumped masses: what
-    /// the momentum balance gives them of kinetic energy from gravity, while their place (and
-    /// so the water's potential energy) does not follow their velocity.
+    /// Gravity's work on them in the step, Σ m_i g·½(ⁿ⁺¹v_i + ⁿv_i) Δt, with lumped masses on
+    /// the configuration at tⁿ (as the momentum balance's body force): the kinetic energy the
+    /// momentum balance gives them from gravity. Their velocity is the water's (on a moving
+    /// wall, with the wall's), but they stay on the wall.
     pub gravity_work: f64,
 }
 
@@ -1583,7 +1585,8 @@ impl FluidSolver {
         freed
     }
 
-    /// [`SlidingEnergy::held`] and [`SlidingEnergy::gravity_work`] at the end of the Newton loop.
+    /// [`SlidingEnergy::held`] and [`SlidingEnergy::gravity_work`] at the end of the Newton loop
+    /// (positions restored exactly).
     fn held_sliding_energy(&mut self, dt: f64) -> ([f64; 2], f64) {
         let energies = |s: &Self| [s.field_kinetic_energy(), s.potential_energy()];
         let now = energies(self);
@@ -1592,7 +1595,7 @@ impl FluidSolver {
             .collect();
         let mut mass = vec![0.0; self.nodes.len()];
         for e in &self.mesh.elements {
-            let m = self.material.density * signed_area(&self.nodes.x, e) / 3.0;
+            let m = self.material.density * signed_area(&self.scratch.x_old, e) / 3.0;
             for &i in e {
                 mass[i as usize] += m;
             }
@@ -1601,7 +1604,7 @@ impl FluidSolver {
         let mut gravity_work = 0.0;
         for &i in &sliding {
             let shift = (self.nodes.v[i] + self.scratch.v_old[i]) * (0.5 * dt);
-            self.nodes.x[i] += shift;
+            self.nodes.x[i] = self.scratch.x_old[i] + shift;
             gravity_work += mass[i] * self.gravity.dot(&shift);
         }
         let moved = energies(self);

@@ -9,10 +9,11 @@
 //! kinetic energy, its potential energy against the start, and the change of the two together
 //! summed over the run, split into the remeshes and the solves (the Newton loop and the position
 //! update, Steps 1–8). The kinetic energy is counted twice: with lumped nodal masses (the series'
-//! `fluid_kinetic_energy`) and as the P1 field's, ½ ρ ∫ |v|² dV. With `--slip`, the solves'
-//! change is printed with the sliding wall nodes' parts ([`fluid::solver::SlidingEnergy`]):
+//! `fluid_kinetic_energy`) and as the P1 field's, ½ ρ ∫ |v|² dV. The solves' change is printed
+//! with the volume they changed, and with the sliding wall nodes' parts
+//! ([`fluid::solver::SlidingEnergy`], zero without slip walls, so in practice with `--slip`):
 //! their carry of the water's velocity, what holding them in place changes, and gravity's work
-//! on them; and with the volume the solves changed.
+//! on them.
 //!
 //! The remeshes' change of the field's energy is then split, from the triangles each remesh took
 //! out and put in ([`fluid::mesh::record`]):
