@@ -167,6 +167,15 @@ pub struct SlidingEnergy {
     pub gravity_work: f64,
 }
 
+impl std::ops::AddAssign for SlidingEnergy {
+    fn add_assign(&mut self, o: Self) {
+        self.carried += o.carried;
+        self.held[0] += o.held[0];
+        self.held[1] += o.held[1];
+        self.gravity_work += o.gravity_work;
+    }
+}
+
 /// The fluid's momentum, weight and the walls' force on it at the end of a step, per unit
 /// thickness, for the momentum balance of a run (with particles: of fluid plus particles). The
 /// fluid counts with its own volume, n_f of the mixture's.
@@ -1593,19 +1602,17 @@ impl FluidSolver {
         let sliding: Vec<usize> = (0..self.nodes.len())
             .filter(|&i| DofMap::sliding(&self.nodes, &self.mesh, i).is_some())
             .collect();
-        let mut mass = vec![0.0; self.nodes.len()];
-        for e in &self.mesh.elements {
-            let m = self.material.density * signed_area(&self.scratch.x_old, e) / 3.0;
-            for &i in e {
-                mass[i as usize] += m;
-            }
-        }
+        // V_i on the configuration at tⁿ, as the momentum balance's body force.
         let held = self.nodes.x.clone();
+        self.nodes.x.clone_from(&self.scratch.x_old);
+        let mut volumes = Vec::new();
+        crate::coupling::node_volumes(&self.nodes, &self.mesh, &mut volumes);
+        self.nodes.x.clone_from(&held);
         let mut gravity_work = 0.0;
         for &i in &sliding {
             let shift = (self.nodes.v[i] + self.scratch.v_old[i]) * (0.5 * dt);
             self.nodes.x[i] = self.scratch.x_old[i] + shift;
-            gravity_work += mass[i] * self.gravity.dot(&shift);
+            gravity_work += self.material.density * volumes[i] * self.gravity.dot(&shift);
         }
         let moved = energies(self);
         self.nodes.x = held;

@@ -231,11 +231,7 @@ fn main() -> Result<()> {
         b.lumped[1] += end.0 - r.energy_after_remesh;
         b.field[0] += r.field_energy_after_remesh - last.1;
         b.field[1] += end.1 - r.field_energy_after_remesh;
-        let sl = &mut b.sliding;
-        sl.carried += r.sliding.carried;
-        sl.held[0] += r.sliding.held[0];
-        sl.held[1] += r.sliding.held[1];
-        sl.gravity_work += r.sliding.gravity_work;
+        b.sliding += r.sliding;
         b.solve_volume += r.volume - r.volume_after_remesh;
         last = end;
         if s.t >= next - 1e-9 || s.t >= args.t_end - 1e-12 {
