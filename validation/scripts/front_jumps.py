@@ -12,9 +12,11 @@ went (a jump back), and a count of each kind over the runs.
 
 Nodes carry no identity in the frames, so a node is followed across a step by its position:
 the node of frame k+1 at x with velocity v is the one of frame k nearest x − v Δt, if that is
-within h/4 (the step moves a node by ½(vⁿ + vⁿ⁺¹) Δt, so the error is ½ |vⁿ⁺¹ − vⁿ| Δt, far below
-that). A node with no such predecessor was inserted by the remesh. A forward jump onto a node
-that was not in the main body is followed back to the step where that node left it.
+within h/4 (the step moves a node by ½(vⁿ + vⁿ⁺¹) Δt, so the error is ½ |vⁿ⁺¹ − vⁿ| Δt, plus at
+most 0.1 h where the remesh's surface correction shifts a node: well below that). A node with
+no such predecessor was inserted by the remesh. A forward jump onto a node that was not in the
+main body is followed back, within the window of step frames, to the step where that node left
+it; if it was inserted off the body, or was off it when the window began, that is said.
 """
 import argparse
 import math
@@ -105,15 +107,17 @@ class Frame:
 def study(run, h, a, min_jump, counts):
     window = [(t, f) for t, f in frames(run)]
     dts = np.diff([t for t, _ in window])
-    # Step frames are those closer than the smallest output interval; the window is where
-    # consecutive frames are one step apart (the largest step of a dam break is far below it).
+    # Frame k follows frame k - 1 by one step where their gap is within ten times the median
+    # gap: the step frames outnumber the output frames, and a dam break's steps vary by less
+    # than that over the window, while the output interval is far longer.
     step = np.median(dts)
+    one_step = [False] + [bool(d <= 10 * step) for d in dts]
     fs = []
     t_scale = math.sqrt(2 * 9.81 / a)
     for k, (t, f) in enumerate(window):
         fr = Frame(t, f"{run}/{f}")
         fs.append(fr)
-        if k == 0 or dts[k - 1] > 10 * step:
+        if not one_step[k]:
             continue
         p, q = fs[k - 1], fr
         dt = q.t - p.t
@@ -130,24 +134,32 @@ def study(run, h, a, min_jump, counts):
                 kind = "forward, onto a node of the main body"
                 detail = ""
             else:
-                # Follow it back to the step at which it left the main body.
-                j, i, seen = k - 1, back, {p.state(back)}
-                while j > 0 and not fs[j].main[i]:
+                # Follow it back, step by step within the window, to the step at which it left
+                # the main body.
+                j, i, seen, inserted = k - 1, back, {p.state(back)}, False
+                while one_step[j] and not fs[j].main[i]:
                     prev = fs[j - 1].nearest(fs[j].x[i] - fs[j].v[i] * (fs[j].t - fs[j - 1].t),
                                              0.25 * h)
                     if prev is None:
+                        inserted = True
                         break
                     i, j = prev, j - 1
                     seen.add(fs[j].state(i))
                 seen.discard("main body")
-                left = k - j
-                was_front = fs[j].main[i] and fs[j].front == i
-                kind = ("forward, onto the front's own node that had left the main body"
-                        if was_front else "forward, onto a node that had left the main body "
-                        "behind the front")
-                detail = (f"; it left {left} steps before (as {', '.join(sorted(seen))}), "
-                          f"speed {np.hypot(*q.v[q.front]):.2f} m/s against the old front's "
+                speeds = (f"speed {np.hypot(*q.v[q.front]):.2f} m/s against the old front's "
                           f"{np.hypot(*p.v[p.front]):.2f}")
+                if not fs[j].main[i]:
+                    kind = ("forward, onto a node inserted into a piece already off the main "
+                            "body" if inserted else "forward, onto a node already off the main "
+                            "body when the window began")
+                    detail = f"; traced back {k - j} steps (as {', '.join(sorted(seen))}), {speeds}"
+                else:
+                    kind = ("forward, onto the front's own node that had left the main body"
+                            if fs[j].front == i else "forward, onto a node that had left the "
+                            "main body behind the front")
+                    behind = (fs[j].x[fs[j].front, 0] - fs[j].x[i, 0]) / h
+                    detail = (f"; it left {k - j} steps before ({behind:.2f} h behind the front "
+                              f"then; since as {', '.join(sorted(seen))}), {speeds}")
         else:
             fwd = q.nearest(p.x[p.front] + p.v[p.front] * dt, 0.25 * h)
             kind = ("back, the old front removed" if fwd is None
