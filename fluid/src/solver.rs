@@ -1603,11 +1603,11 @@ impl FluidSolver {
             .filter(|&i| DofMap::sliding(&self.nodes, &self.mesh, i).is_some())
             .collect();
         // V_i on the configuration at tⁿ, as the momentum balance's body force.
-        let held = self.nodes.x.clone();
-        self.nodes.x.clone_from(&self.scratch.x_old);
+        std::mem::swap(&mut self.nodes.x, &mut self.scratch.x_old);
         let mut volumes = Vec::new();
         crate::coupling::node_volumes(&self.nodes, &self.mesh, &mut volumes);
-        self.nodes.x.clone_from(&held);
+        std::mem::swap(&mut self.nodes.x, &mut self.scratch.x_old);
+        let held: Vec<Vec2> = sliding.iter().map(|&i| self.nodes.x[i]).collect();
         let mut gravity_work = 0.0;
         for &i in &sliding {
             let shift = (self.nodes.v[i] + self.scratch.v_old[i]) * (0.5 * dt);
@@ -1615,7 +1615,9 @@ impl FluidSolver {
             gravity_work += self.material.density * volumes[i] * self.gravity.dot(&shift);
         }
         let moved = energies(self);
-        self.nodes.x = held;
+        for (&i, &x) in sliding.iter().zip(&held) {
+            self.nodes.x[i] = x;
+        }
         ([now[0] - moved[0], now[1] - moved[1]], gravity_work)
     }
 

@@ -24,20 +24,18 @@ import sys
 
 import numpy as np
 
-from plot_front_tip import frames, read_vtu
+from plot_front_tip import frames, mesh, read_vtu
 
 
 def load(path):
     """Points, velocities, triangles, isolated nodes and the wall mask of a frame."""
     v = read_vtu(path)
-    x = v["Points"].reshape(-1, 3)[:, :2]
+    x, tris = mesh(v, 1.0)
     vel = v["velocity"].reshape(-1, 3)[:, :2]
     offsets = v["offsets"].astype(int)
     conn = v["connectivity"].astype(int)
     starts = np.concatenate([[0], offsets[:-1]])
-    sizes = offsets - starts
-    tris = np.array([conn[s:s + 3] for s, n in zip(starts, sizes) if n == 3])
-    isolated = {int(conn[s]) for s, n in zip(starts, sizes) if n == 1}
+    isolated = {int(conn[s]) for s, e in zip(starts, offsets) if e - s == 1}
     return x, vel, tris, isolated, v["wall"] >= 0
 
 
@@ -105,7 +103,7 @@ class Frame:
 
 
 def study(run, h, a, min_jump, counts):
-    window = [(t, f) for t, f in frames(run)]
+    window = frames(run)
     dts = np.diff([t for t, _ in window])
     # Frame k follows frame k - 1 by one step where their gap is within ten times the median
     # gap: the step frames outnumber the output frames, and a dam break's steps vary by less
